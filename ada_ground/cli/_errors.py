@@ -1,0 +1,34 @@
+"""The one place where exceptions become a single line on stderr and exit code 2."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+from ada_ground.errors import AdaGroundError
+from firmware_protocol.errors import ProtocolError
+
+EXIT_BAD_INPUT = 2
+
+
+def _known_errors() -> tuple[type[BaseException], ...]:
+    known: list[type[BaseException]] = [AdaGroundError, ProtocolError]
+    try:  # analysis is optional at import time of the CLI
+        from analysis.errors import AnalysisError
+
+        known.append(AnalysisError)
+    except ImportError:
+        pass
+    return tuple(known)
+
+
+def run_guarded(app: Callable[[], object]) -> None:
+    """Run ``app``; our exceptions print ``ada-ground: <message>`` and exit 2."""
+    try:
+        app()
+    except _known_errors() as exc:
+        print(f"ada-ground: {exc}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+    except KeyboardInterrupt:
+        print("ada-ground: interrupted", file=sys.stderr)
+        sys.exit(130)

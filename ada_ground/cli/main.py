@@ -1,0 +1,28 @@
+"""``ada-ground``: the command line. Each command group lives in its own small module."""
+
+from __future__ import annotations
+
+import typer
+
+from ada_ground.cli import analyse, connect, demo, dive, key, logs, params, sim
+from ada_ground.cli._errors import run_guarded
+
+app = typer.Typer(
+    name="ada-ground",
+    help="Ground station, simulated agent and log analysis for ADA, the Autonomous Diving Agent.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+for _module in (connect, params, dive, logs, sim, analyse, demo, key):
+    _module.register(app)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    run_guarded(app)
+
+
+if __name__ == "__main__":
+    main()
