@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import typer
 
-from ada_ground.cli._stub import not_built
+from ada_ground.cli._stub import register_stub
+
+HELP = "Live view of an agent on PORT"
 
 
 def register(app: typer.Typer) -> None:
     """Add `connect` to the main app."""
-
-    @app.command("connect", help="Live view of an agent on PORT (not built yet)",
-                 context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
-    def _cmd(ctx: typer.Context) -> None:
-        not_built("connect")
+    register_stub(app, "connect", HELP)

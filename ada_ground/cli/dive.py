@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import typer
 
-from ada_ground.cli._stub import not_built
+from ada_ground.cli._stub import register_stub
+
+HELP = "Upload a plan, start, abort and watch a dive"
 
 
 def register(app: typer.Typer) -> None:
     """Add `dive` to the main app."""
-
-    @app.command("dive", help="Upload a plan, start, abort and watch a dive (not built yet)",
-                 context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
-    def _cmd(ctx: typer.Context) -> None:
-        not_built("dive")
+    register_stub(app, "dive", HELP)

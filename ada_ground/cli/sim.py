@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import typer
 
-from ada_ground.cli._stub import not_built
+from ada_ground.cli._stub import register_stub
+
+HELP = "Run the simulated ADA: batch dives, sweeps, or serve it on TCP / a pty"
 
 
 def register(app: typer.Typer) -> None:
     """Add `sim` to the main app."""
-
-    @app.command("sim", help="Run the simulated ADA: batch dives, sweeps, or serve it on TCP / a pty (not built yet)",
-                 context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
-    def _cmd(ctx: typer.Context) -> None:
-        not_built("sim")
+    register_stub(app, "sim", HELP)
