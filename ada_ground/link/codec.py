@@ -1,0 +1,107 @@
+"""Framing over pymavlink's codec: bytes in -> messages + link statistics; messages -> bytes.
+
+pymavlink does the CRC, the CRC_EXTRA, signing and the sequence numbers; this module
+only counts what happens on the wire (frames, CRC errors, sequence gaps, junk bytes)
+and keeps a sample of the junk, so a station can tell a text dump from silence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+JUNK_SAMPLE_BYTES = 512
+
+
+@dataclass(frozen=True, slots=True)
+class LinkStats:
+    """Counters of one direction of a link, as seen by the receiver."""
+
+    bytes_received: int = 0
+    frames_received: int = 0
+    crc_errors: int = 0
+    seq_gaps: int = 0  # times the sequence number jumped
+    frames_lost: int = 0  # frames missing by the sequence numbers
+    junk_bytes: int = 0  # bytes that were not part of any frame
+    bad_signatures: int = 0
+    frames_sent: int = 0
+    bytes_sent: int = 0
+
+
+class _Sink:
+    """The 'file' pymavlink writes packed frames into."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray()
+
+    def write(self, data: bytes) -> None:
+        self.buf += data
+
+
+class Codec:
+    """One end's MAVLink codec: parse incoming bytes, pack outgoing messages."""
+
+    def __init__(self, sysid: int, compid: int) -> None:
+        self._sink = _Sink()
+        self.mav = mavlink.MAVLink(self._sink, srcSystem=sysid, srcComponent=compid)
+        self.mav.robust_parsing = True  # bad frames come back as MAVLink_bad_data
+        self._last_seq: dict[tuple[int, int], int] = {}
+        self._c = {k: 0 for k in LinkStats.__slots__}
+        self.junk_sample = bytearray()
+
+    # --- sending
+    def pack(self, msg: mavlink.MAVLink_message) -> bytes:
+        """Frame ``msg`` (next sequence number, signed if signing is set up)."""
+        self.mav.send(msg)
+        data = bytes(self._sink.buf)
+        self._sink.buf.clear()
+        self._c["frames_sent"] += 1
+        self._c["bytes_sent"] += len(data)
+        return data
+
+    # --- receiving
+    def feed(self, data: bytes) -> list[mavlink.MAVLink_message]:
+        """Parse ``data``; return the good messages in order (bad frames are counted)."""
+        self._c["bytes_received"] += len(data)
+        try:
+            msgs = self.mav.parse_buffer(data) or []
+        except mavlink.MAVError:  # defensive: robust parsing should not raise
+            self._c["crc_errors"] += 1
+            return []
+        good: list[mavlink.MAVLink_message] = []
+        for m in msgs:
+            if isinstance(m, mavlink.MAVLink_bad_data):
+                self._count_bad(m)
+                continue
+            self._count_good(m)
+            good.append(m)
+        return good
+
+    def _count_bad(self, m: mavlink.MAVLink_bad_data) -> None:
+        reason = str(m.reason)
+        if reason == "Bad prefix":
+            self._c["junk_bytes"] += len(m.data)
+            room = JUNK_SAMPLE_BYTES - len(self.junk_sample)
+            if room > 0:
+                self.junk_sample += bytes(m.data[:room])
+        elif "signature" in reason.lower():
+            self._c["bad_signatures"] += 1
+        else:
+            self._c["crc_errors"] += 1
+
+    def _count_good(self, m: mavlink.MAVLink_message) -> None:
+        self._c["frames_received"] += 1
+        key = (m.get_srcSystem(), m.get_srcComponent())
+        seq = m.get_seq()
+        last = self._last_seq.get(key)
+        if last is not None:
+            lost = (seq - last - 1) % 256
+            if lost and lost != 255:  # 255: the same frame again (a duplicate), not a gap
+                self._c["seq_gaps"] += 1
+                self._c["frames_lost"] += lost
+        self._last_seq[key] = seq
+
+    def stats(self) -> LinkStats:
+        """A snapshot of the counters."""
+        return LinkStats(**self._c)

@@ -1,0 +1,337 @@
+"""The agent's side of the link, sans-I/O: a MAVLink responder around a ``SimAgent``.
+
+Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
+- ``receive_data(bytes)`` parses and answers at once (answers are queued).
+- ``step()`` runs one 40 Hz loop of the agent; the agent's clock is the loop count,
+  so HEARTBEAT (1 Hz) and telemetry (TELEMETRY_RATE_HZ) follow simulated time.
+- ``data_to_send(max_bytes)`` frames what is queued in priority order: replies
+  (heartbeats, acks, PARAM_VALUE, LOG_ENTRY), then LOG_DATA of the transfer in
+  progress, then the newest telemetry set. Telemetry is not queued up: a set that
+  could not leave before the next one is replaced (as a UART with a full buffer
+  skips a stream), and no telemetry is sent while a log transfer runs.
+- Parameter writes and log data/erase are refused while diving (the current value is
+  echoed / nothing is sent, plus a STATUSTEXT saying why).
+- Parameters live in a :class:`ParamFlash` (a JSON file, like the device's flash) and
+  are put back into the agent after a reboot and when the responder starts.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections import deque
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from ada_ground.errors import AdaGroundError
+from ada_ground.link.codec import Codec, LinkStats
+from firmware_protocol import mavlink as profile
+from firmware_protocol import telemetry
+from firmware_protocol.dive import DiveState
+from firmware_protocol.errors import ProtocolError
+from firmware_protocol.mavlink import Command
+from firmware_protocol.params import PARAMS, validate
+
+MAX_LOG_REQUESTS = 8  # LOG_REQUEST_DATA ranges queued on the agent; more are dropped
+_STEPS_PER_TELEMETRY = round(40.0 / profile.TELEMETRY_RATE_HZ)
+
+
+class ParamFlash:
+    """Parameter storage that survives reboots: a JSON file, or memory only (path None)."""
+
+    def __init__(self, path: str | os.PathLike[str] | None = None) -> None:
+        self.path = Path(path) if path is not None else None
+        self._mem: dict[str, float] = {}
+
+    def load(self) -> dict[str, float]:
+        """Stored values (unknown or invalid entries are skipped, as firmware would)."""
+        if self.path is None:
+            return dict(self._mem)
+        try:
+            raw = json.loads(self.path.read_text())["params"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return {}
+        out: dict[str, float] = {}
+        for name, v in raw.items() if isinstance(raw, dict) else ():
+            try:
+                out.update(validate({name: v}))
+            except ProtocolError:
+                continue
+        return out
+
+    def save(self, values: dict[str, float]) -> None:
+        """Store ``values`` (atomically: temporary file, fsync, rename)."""
+        self._mem = dict(values)
+        if self.path is None:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
+        with open(tmp, "w") as f:
+            json.dump({"params": values}, f, indent=1, sort_keys=True)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+
+
+class _Transfer:
+    """One queued LOG_REQUEST_DATA range over a snapshot of the image."""
+
+    def __init__(self, log_id: int, image: bytes, ofs: int, count: int) -> None:
+        self.log_id = log_id
+        self.image = image
+        self.ofs = ofs
+        self.end = min(len(image), ofs + count)
+
+    def frames(self) -> Iterator[mavlink.MAVLink_log_data_message]:
+        if self.ofs >= len(self.image):  # past the end: one empty LOG_DATA
+            yield mavlink.MAVLink_log_data_message(self.log_id, self.ofs, 0, [0] * 90)
+            return
+        for ofs in range(self.ofs, self.end, profile.LOG_DATA_LEN):
+            chunk = self.image[ofs:min(ofs + profile.LOG_DATA_LEN, self.end)]
+            yield mavlink.MAVLink_log_data_message(
+                self.log_id, ofs, len(chunk), list(chunk.ljust(profile.LOG_DATA_LEN, b"\0")))
+
+
+class Responder:
+    """MAVLink responder of one simulated agent (the firmware's link task)."""
+
+    def __init__(self, agent: Any, *, flash: ParamFlash | None = None, build: str = "sim",
+                 uid: int = 0) -> None:
+        self.agent = agent
+        self.flash = flash if flash is not None else ParamFlash()
+        self.build = build
+        self.uid = uid
+        self.codec = Codec(profile.AGENT_SYSID, profile.AGENT_COMPID)
+        self.loops = 0
+        self.last_telemetry: Any = None
+        self._replies: deque[mavlink.MAVLink_message] = deque()
+        self._requests: deque[_Transfer] = deque()
+        self._frames: Iterator[mavlink.MAVLink_log_data_message] | None = None
+        self._telemetry: list[mavlink.MAVLink_message] = []
+        self._held = b""
+        self._restore_params()
+        self._replies.append(profile.agent_heartbeat(self.agent.state))
+
+    # --- time
+    @property
+    def now_s(self) -> float:
+        """Agent time since the responder started: loops x 25 ms."""
+        return self.loops * self.agent.dt_s
+
+    def step(self) -> Any:
+        """One 40 Hz loop; queues HEARTBEAT and telemetry when due. Returns Telemetry."""
+        t = self.agent.step()
+        self.loops += 1
+        self.last_telemetry = t
+        if self.loops % round(profile.HEARTBEAT_PERIOD_S / self.agent.dt_s) == 0:
+            self._replies.append(profile.agent_heartbeat(self.agent.state))
+        if self.loops % _STEPS_PER_TELEMETRY == 0 and not self.transferring:
+            self._telemetry = telemetry.encode(t)
+        return t
+
+    @property
+    def transferring(self) -> bool:
+        """True while LOG_DATA is being sent."""
+        return self._frames is not None or bool(self._requests)
+
+    @property
+    def stats(self) -> LinkStats:
+        """What the agent received."""
+        return self.codec.stats()
+
+    # --- bytes in
+    def receive_data(self, data: bytes) -> None:
+        """Parse ``data`` and queue the answers."""
+        for msg in self.codec.feed(data):
+            if msg.get_srcSystem() == profile.AGENT_SYSID:
+                continue  # our own echo on a shared wire
+            handler = getattr(self, "_on_" + msg.get_type().lower(), None)
+            if handler is not None:
+                handler(msg)
+
+    # --- bytes out
+    def data_to_send(self, max_bytes: int | None = None) -> bytes:
+        """Framed bytes, at most ``max_bytes`` (None: everything queued)."""
+        out = bytearray(self._held)
+        self._held = b""
+        while max_bytes is None or len(out) < max_bytes:
+            msg = self._next_message()
+            if msg is None:
+                break
+            frame = self.codec.pack(msg)
+            if max_bytes is not None and len(out) + len(frame) > max_bytes:
+                self._held = frame
+                break
+            out += frame
+        return bytes(out)
+
+    def _next_message(self) -> mavlink.MAVLink_message | None:
+        if self._replies:
+            return self._replies.popleft()
+        while self._frames is not None or self._requests:
+            if self._frames is None:
+                self._frames = self._requests.popleft().frames()
+            msg = next(self._frames, None)
+            if msg is not None:
+                return msg
+            self._frames = None
+        if self._telemetry:
+            return self._telemetry.pop(0)
+        return None
+
+    # --- helpers
+    def _status(self, text: str, severity: int = mavlink.MAV_SEVERITY_WARNING) -> None:
+        self._replies.append(mavlink.MAVLink_statustext_message(
+            severity, text.encode("ascii", "replace")[:50]))
+
+    def _diving(self) -> bool:
+        return self.agent.state in (DiveState.DIVING, DiveState.SURFACING)
+
+    def _restore_params(self) -> None:
+        for name, v in self.flash.load().items():
+            if self.agent.params.get(name) != v:
+                try:
+                    self.agent.set_param(name, v)
+                except (ProtocolError, AdaGroundError):
+                    continue
+
+    def _for_us(self, msg: mavlink.MAVLink_message) -> bool:
+        return msg.target_system in (0, profile.AGENT_SYSID) and \
+            msg.target_component in (0, profile.AGENT_COMPID)
+
+    # --- parameters
+    def _on_param_request_list(self, msg: mavlink.MAVLink_message) -> None:
+        if self._for_us(msg):
+            values = self.agent.params
+            self._replies.extend(profile.param_value(p.name, values[p.name]) for p in PARAMS)
+
+    def _on_param_request_read(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        try:
+            if msg.param_index >= 0:
+                name = profile.param_of_index(msg.param_index).name
+            else:
+                name = profile.spec_name(profile.param_name_of(msg.param_id))
+        except ProtocolError as exc:
+            self._status(str(exc))
+            return
+        self._replies.append(profile.param_value(name, self.agent.params[name]))
+
+    def _on_param_set(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        try:
+            name = profile.spec_name(profile.param_name_of(msg.param_id))
+        except ProtocolError as exc:
+            self._status(str(exc))
+            return
+        try:
+            if self._diving():
+                raise AdaGroundError("refused while diving")
+            self.agent.set_param(name, float(msg.param_value))
+            self.flash.save(dict(self.agent.params))
+        except (ProtocolError, AdaGroundError) as exc:
+            self._status(f"{name}: {exc}")
+        self._replies.append(profile.param_value(name, self.agent.params[name]))
+
+    # --- commands
+    def _on_command_long(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        cmd = msg.command
+        result = mavlink.MAV_RESULT_ACCEPTED
+        after = None
+        try:
+            if cmd == Command.ARM_DISARM:
+                (self.agent.arm if msg.param1 >= 0.5 else self.agent.disarm)()
+            elif cmd == Command.START_DIVE:
+                self.agent.start_dive()
+            elif cmd == Command.ABORT:
+                self.agent.abort()
+            elif cmd == Command.REBOOT:
+                if int(msg.param1) != 1:
+                    result = mavlink.MAV_RESULT_UNSUPPORTED
+                elif self._diving():
+                    raise AdaGroundError("reboot refused while diving")
+                else:
+                    after = self._reboot
+            elif cmd == Command.REQUEST_MESSAGE:
+                after = self._request_message(int(msg.param1))
+                if after is None:
+                    result = mavlink.MAV_RESULT_UNSUPPORTED
+            elif cmd == Command.REQUEST_CAPABILITIES:
+                after = self._send_version
+            else:
+                result = mavlink.MAV_RESULT_UNSUPPORTED
+        except (ProtocolError, AdaGroundError) as exc:
+            result = mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+            self._status(str(exc))
+        self._replies.append(mavlink.MAVLink_command_ack_message(
+            cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+        if after is not None:
+            after()
+
+    def _request_message(self, msg_id: int) -> Any:
+        if msg_id == mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return self._send_version
+        if msg_id == mavlink.MAVLINK_MSG_ID_HEARTBEAT:
+            return lambda: self._replies.append(profile.agent_heartbeat(self.agent.state))
+        return None
+
+    def _send_version(self) -> None:
+        self._replies.append(profile.autopilot_version(self.build, self.uid))
+
+    def _reboot(self) -> None:
+        self.agent.reboot()
+        self._requests.clear()
+        self._frames = None
+        self._restore_params()
+        self._replies.append(profile.agent_heartbeat(self.agent.state))
+
+    # --- logs
+    def _on_log_request_list(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        logs = {k: v for k, v in self.agent.logs().items() if v}
+        if not logs:
+            self._replies.append(mavlink.MAVLink_log_entry_message(0, 0, 0, 0, 0))
+            return
+        last = max(logs)
+        for log_id in sorted(logs):
+            if msg.start <= log_id <= msg.end:
+                self._replies.append(mavlink.MAVLink_log_entry_message(
+                    log_id, len(logs), last, 0, len(logs[log_id])))
+
+    def _on_log_request_data(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        if self._diving():
+            self._status("log download refused while diving")
+            return
+        image = self.agent.logs().get(msg.id)
+        if not image:
+            self._status(f"no log {msg.id}")
+            return
+        if len(self._requests) < MAX_LOG_REQUESTS:
+            self._requests.append(_Transfer(msg.id, bytes(image), msg.ofs, msg.count))
+            self._telemetry = []
+
+    def _on_log_request_end(self, msg: mavlink.MAVLink_message) -> None:
+        if self._for_us(msg):
+            self._requests.clear()
+            self._frames = None
+
+    def _on_log_erase(self, msg: mavlink.MAVLink_message) -> None:
+        if not self._for_us(msg):
+            return
+        if self._diving():
+            self._status("log erase refused while diving")
+            return
+        self._requests.clear()
+        self._frames = None
+        self.agent.erase_logs()
+        self._status("logs erased", mavlink.MAV_SEVERITY_INFO)
