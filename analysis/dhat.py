@@ -1,0 +1,101 @@
+"""d̂, the controller's estimate of the unmodelled dynamics (eqs. 4, 6), for the spectrum.
+
+Taken from the log where it is logged (``d_hat_n_s`` in the 2 Hz records); otherwise
+reconstructed by replaying the one control-law implementation
+(``ada_ground.control.replay.replay``) over the logged 40 Hz depth with the trial's
+parameters and arithmetic personality. The published firmware's d̂ depends only on the
+depth history and the parameters, so the replay is exact for it. Where both exist the
+replay is compared with the logged d̂ (:class:`ReplayCheck`). Units: the paper's d̂ [N/s].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from analysis.errors import AnalysisError
+from analysis.trajectory import uniform
+
+COLUMN = "d_hat_n_s"
+
+
+@dataclass(frozen=True)
+class ReplayCheck:
+    """Replayed d̂ against the logged d̂ at the logged times."""
+
+    n: int
+    rms_logged_n_s: float
+    rms_diff_n_s: float
+    max_abs_diff_n_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class Dhat:
+    """A uniformly sampled d̂ series and where it came from."""
+
+    t_s: np.ndarray
+    d_hat_n_s: np.ndarray
+    source: str  # "logged" or "replay"
+    fs_hz: float
+    check: ReplayCheck | None
+
+
+def logged(frame: pd.DataFrame | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, d̂) from a frame with a finite ``d_hat_n_s`` column, else None."""
+    if frame is None or COLUMN not in frame.columns or "t_s" not in frame.columns:
+        return None
+    d = frame[COLUMN].to_numpy(dtype=float)
+    t = frame["t_s"].to_numpy(dtype=float)
+    keep = np.isfinite(d) & np.isfinite(t)
+    if keep.sum() < 8:
+        return None
+    return t[keep], d[keep]
+
+
+def replayed(samples_40hz: pd.DataFrame | None, params: Mapping[str, float],
+             personality: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(t, d̂) from replaying the control law over the 40 Hz depth, or None without it."""
+    if samples_40hz is None or len(samples_40hz) < 8:
+        return None
+    try:
+        from ada_ground.control.replay import replay
+    except ImportError:
+        return None
+    t = samples_40hz["t_s"].to_numpy(dtype=float)
+    z = samples_40hz["z_m"].to_numpy(dtype=float)
+    try:
+        out = replay(t, z, dict(params), personality=personality)
+    except Exception as exc:  # the replay's own errors carry their message
+        raise AnalysisError(f"replay of d_hat failed: {exc}") from exc
+    return out["t_s"].to_numpy(dtype=float), out[COLUMN].to_numpy(dtype=float)
+
+
+def compare(t_log: np.ndarray, d_log: np.ndarray, t_rep: np.ndarray, d_rep: np.ndarray
+            ) -> ReplayCheck | None:
+    """Replay interpolated at the logged times against the logged values."""
+    keep = (t_log >= t_rep[0]) & (t_log <= t_rep[-1])
+    if keep.sum() < 3:
+        return None
+    diff = np.interp(t_log[keep], t_rep, d_rep) - d_log[keep]
+    return ReplayCheck(int(keep.sum()), float(np.sqrt(np.mean(d_log[keep] ** 2))),
+                       float(np.sqrt(np.mean(diff**2))), float(np.max(np.abs(diff))))
+
+
+def dhat(records_2hz: pd.DataFrame | None, samples_40hz: pd.DataFrame | None,
+         params: Mapping[str, float], personality: str) -> Dhat | None:
+    """d̂ of one trial: logged where logged, else replayed; None when neither is possible."""
+    log = logged(records_2hz) or logged(samples_40hz)
+    rep = replayed(samples_40hz, params, personality)
+    check = compare(*log, *rep) if log is not None and rep is not None else None
+    if log is not None:
+        t, d = uniform(*log, what="d_hat")
+        source = "logged"
+    elif rep is not None:
+        t, d = uniform(*rep, what="d_hat")
+        source = "replay"
+    else:
+        return None
+    return Dhat(t, d, source, 1.0 / float(np.median(np.diff(t))), check)
