@@ -1,0 +1,135 @@
+"""EEPROM v1: the published firmware's 2 Hz log, a 2048-byte image (SPEC.md "Log formats").
+
+128 records of 16 bytes, no header, no checksum. A record is ``(z, zdot, alpha, gamma)``,
+each value multiplied by 10 000, truncated toward zero and stored as a big-endian
+int32 (units m, m/s, the sketch's commanded-angle "degrees", degrees).
+
+Erased tail: a fresh EEPROM reads 0xFF. The firmware writes all 128 records at once
+when its RAM array is full, front to back, so an image from an aborted dive or an
+interrupted write holds a written prefix followed by 0xFF. :func:`decode` drops the
+trailing records whose 16 bytes are all 0xFF and keeps everything before them. A
+written record can never be all 0xFF at the end of a log: its four values would all be
+-0.0001, and gamma = count * 0.01171875 - 57.5 never truncates to -0.0001. An all-0xFF
+record followed by written data is kept as data (values -0.0001).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from firmware_protocol._layout import as_bytes, as_column, frozen, same_array
+from firmware_protocol.errors import DecodeError, EncodeError
+
+FORMAT = "eeprom-v1"
+IMAGE_SIZE = 2048
+RECORD_SIZE = 16
+N_RECORDS = 128
+SCALE = 10_000  # stored count = trunc(value * SCALE)
+PERIOD_S = 0.5  # every 20th 25 ms loop
+FIELDS = ("z_m", "zdot_m_s", "alpha_cmd_deg", "gamma_deg")
+DTYPE = np.dtype(">i4")
+_I32_MIN, _I32_MAX = -(2**31), 2**31 - 1
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class V1Log:
+    """A decoded v1 image: ``counts`` is an (n, 4) read-only int32 array, n <= 128,
+    columns z, zdot, alpha, gamma in units of 1e-4 (m, m/s, deg, deg)."""
+
+    counts: np.ndarray
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.counts)
+        if c.ndim != 2 or c.shape[1] != 4 or c.shape[0] > N_RECORDS:
+            raise EncodeError(FORMAT, f"counts must be (n <= {N_RECORDS}, 4), got {c.shape}")
+        if c.size and (c.min() < _I32_MIN or c.max() > _I32_MAX):
+            raise EncodeError(FORMAT, "counts must fit int32")
+        object.__setattr__(self, "counts", frozen(c, np.int32))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, V1Log) and same_array(self.counts, other.counts)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @property
+    def n_records(self) -> int:
+        return int(self.counts.shape[0])
+
+    @property
+    def complete(self) -> bool:
+        """True when all 128 records were written (the firmware's normal end of dive)."""
+        return self.n_records == N_RECORDS
+
+    def values(self) -> np.ndarray:
+        """(n, 4) float64 values in SI / degrees: counts / 10 000."""
+        return self.counts.astype(np.float64) / SCALE
+
+
+def truncate(values: npt.ArrayLike) -> np.ndarray:
+    """The firmware's ``(int32)(value * 10000)``: truncation toward zero, in double.
+
+    Pass float32 values to mimic the sketch's ``float`` variables (widening is exact).
+    Raises :class:`EncodeError` for NaN or values outside int32."""
+    v = np.asarray(values, dtype=np.float64) * SCALE
+    if not np.all(np.isfinite(v)):
+        raise EncodeError(FORMAT, "values must be finite")
+    t = np.trunc(v)
+    if t.size and (t.min() < _I32_MIN or t.max() > _I32_MAX):
+        raise EncodeError(FORMAT, f"values must lie within +-{_I32_MAX / SCALE:g}")
+    return t.astype(np.int32)
+
+
+def from_values(z_m: npt.ArrayLike, zdot_m_s: npt.ArrayLike, alpha_cmd_deg: npt.ArrayLike,
+                gamma_deg: npt.ArrayLike) -> V1Log:
+    """Build the log the firmware would store from per-record values (each shape (n,))."""
+    z = as_column(FORMAT, "z_m", z_m)
+    cols = [z] + [as_column(FORMAT, name, v, z.shape[0]) for name, v in
+                  zip(FIELDS[1:], (zdot_m_s, alpha_cmd_deg, gamma_deg), strict=True)]
+    if z.shape[0] > N_RECORDS:
+        raise EncodeError(FORMAT, f"{z.shape[0]} records, at most {N_RECORDS} fit")
+    return V1Log(truncate(np.stack(cols, axis=1)).reshape(-1, 4))
+
+
+def from_frame(frame: pd.DataFrame) -> V1Log:
+    """:func:`from_values` over a 2 Hz frame's columns (extra columns are ignored)."""
+    missing = [c for c in FIELDS if c not in frame.columns]
+    if missing:
+        raise EncodeError(FORMAT, f"frame lacks columns {missing}")
+    return from_values(*(frame[c].to_numpy() for c in FIELDS))
+
+
+def encode(log: V1Log) -> bytes:
+    """The 2048-byte image: records front to back, unwritten records 0xFF."""
+    if not isinstance(log, V1Log):
+        raise EncodeError(FORMAT, f"expected V1Log, got {type(log).__name__}")
+    if log.n_records and np.all(log.counts[-1] == -1):
+        raise EncodeError(FORMAT, f"record {log.n_records - 1} is all -1: it would read "
+                          "back as erased EEPROM")
+    body = log.counts.astype(DTYPE).tobytes()
+    return body + b"\xff" * (IMAGE_SIZE - len(body))
+
+
+def decode(data: bytes) -> V1Log:
+    """Decode a 2048-byte image; trailing all-0xFF records are the erased tail."""
+    data = as_bytes(FORMAT, data)
+    if len(data) != IMAGE_SIZE:
+        raise DecodeError(FORMAT, min(len(data), IMAGE_SIZE),
+                          f"image is {len(data)} bytes, expected {IMAGE_SIZE}")
+    raw = np.frombuffer(data, dtype=np.uint8).reshape(N_RECORDS, RECORD_SIZE)
+    written = np.flatnonzero(~np.all(raw == 0xFF, axis=1))
+    n = int(written[-1]) + 1 if written.size else 0
+    counts = np.frombuffer(data, dtype=DTYPE, count=4 * n).reshape(n, 4)
+    return V1Log(counts)
+
+
+def to_frame(log: V1Log, period_s: float = PERIOD_S) -> pd.DataFrame:
+    """2 Hz frame ``t_s, z_m, zdot_m_s, alpha_cmd_deg, gamma_deg``; t_s = i * period_s
+    from the start of the dive (record i is loop 20 i)."""
+    v = log.values()
+    cols = {"t_s": np.arange(log.n_records, dtype=np.float64) * period_s}
+    cols.update({name: v[:, i] for i, name in enumerate(FIELDS)})
+    return pd.DataFrame(cols)
