@@ -47,28 +47,3 @@ class LogFolderCorruptError(LogFolderError):
 
 class SensorError(AdaGroundError):
     """A bad sensor model input: PROM with a wrong CRC, unknown oversampling ratio."""
-
-
-class LogFolderError(AdaGroundError):
-    """A log folder that cannot be written or read; ``path`` names the file or folder."""
-
-    def __init__(self, path: object, reason: str) -> None:
-        self.path = str(path)
-        self.reason = reason
-        super().__init__(f"{path}: {reason}")
-
-
-class LogFolderExistsError(LogFolderError):
-    """The target already holds a complete log folder and overwrite was not asked for."""
-
-
-class LogFolderIncompleteError(LogFolderError):
-    """No meta.json: the folder was never finished (or is not a log folder)."""
-
-
-class LogFolderCorruptError(LogFolderError):
-    """A file is missing, unreadable or does not match its sha256 in meta.json."""
-
-
-class SensorError(AdaGroundError):
-    """A bad sensor model input: PROM with a wrong CRC, unknown oversampling ratio."""
