@@ -1,0 +1,29 @@
+"""ADA's fixed mechanics as compiled into the published sketch (shared/firmware-facts.md).
+
+These are not parameters: they are the gear, the membrane and the loop period that
+both the firmware emulation and the actuator model share.
+"""
+
+from __future__ import annotations
+
+DT_S = 0.025  # control period (iterationtime 25 ms, 40 Hz)
+G_M_S2 = 9.81  # gravity as the sketch uses it
+A_MEMBRANE_M2 = 4.91e-4  # membrane area (A_Membran)
+H_MAX_M = 0.01  # membrane stroke each way (h_max)
+ALPHA_MAX_DEG = 57.5  # gear-wheel angle limit (alpha_max)
+V_STROKE_M3 = A_MEMBRANE_M2 * H_MAX_M  # volume at gamma = alpha_max, 4.91e-6 m^3
+STEP_DEG = 18.0 / (256.0 * 6.0)  # gear angle per motor step, 0.01171875 deg
+HOME_COUNT = 4900  # steps forward from the end switch after homing (gamma ~ -0.078 deg)
+SURFACE_COUNT = 9000  # where the motor drives when the log is full (gamma ~ +47.97 deg)
+MAX_COUNT = 9814  # mechanical upper stop: ceil(2 * 57.5 / STEP_DEG)
+LOG_CAPACITY_LOOPS = 2560  # the RAM log: 64 s at 40 Hz
+
+
+def gamma_deg(count: int | float) -> float:
+    """Gear angle from the step counter: ``count * 0.01171875 - 57.5`` degrees."""
+    return count * STEP_DEG - ALPHA_MAX_DEG
+
+
+def volume_m3(gamma: float) -> float:
+    """Membrane volume ``A * h_max * gamma / alpha_max`` (positive = more buoyant)."""
+    return V_STROKE_M3 * gamma / ALPHA_MAX_DEG

@@ -1,0 +1,47 @@
+"""The two arithmetic flavours of the control law and the published build's constants."""
+
+from __future__ import annotations
+
+from ada_ground.errors import UsageError
+
+PAPER = 0  # the law as the paper writes it (eqs. 4, 6, 7, 11, 13), float64, EEPROM v2
+AFFL_2017 = 1  # the published sketch's arithmetic (firmware-facts.md), float32, EEPROM v1
+
+NAMES: dict[str, int] = {"paper": PAPER, "ada-affl-2017": AFFL_2017}
+
+# The constants the published sketch was compiled with, as parameter overrides.
+# Table defaults serve the ``paper`` personality; pass these to run the exact published build.
+PUBLISHED_BUILD: dict[str, float] = {
+    "CTRL_KIND": 1.0,
+    "CTRL_LAMBDA": 0.8,
+    "CTRL_PHI": 0.0,
+    "CTRL_FUZZ_W": 0.5,
+    "CTRL_FUZZ_N": 7.0,
+    "CTRL_ALPHA": 0.03,
+    "MODEL_MASS": 0.37577,
+    "MODEL_RHO": 1000.0,
+    "OBS_RHO": 10.0,
+    "OBS_TAU": 0.2,
+    "ACT_STEP_RATE": 2500.0,
+    "PROF_KIND": 0.0,
+    "PROF_DEPTH": 0.25,
+    "DIVE_DURATION": 64.0,
+    "LOG_RATE": 2.0,
+}
+
+
+def personality_code(name: str) -> int:
+    """``"paper"`` -> 0, ``"ada-affl-2017"`` -> 1; anything else is a UsageError."""
+    try:
+        return NAMES[name]
+    except KeyError:
+        raise UsageError(
+            f"unknown personality {name!r} (allowed: {', '.join(NAMES)})") from None
+
+
+def personality_name(code: int) -> str:
+    """Inverse of :func:`personality_code`."""
+    for name, c in NAMES.items():
+        if c == code:
+            return name
+    raise UsageError(f"unknown personality code {code!r}")

@@ -1,0 +1,279 @@
+"""SimAgent: the simulated ADA stepped one 40 Hz loop at a time (docs/architecture.md).
+
+The link layer drives :meth:`SimAgent.step` at 40 Hz x speed. Every loop runs the same
+kernel as the batch (:func:`ada_ground.sim.firmware.tick`); this class only holds the
+dive state machine (firmware_protocol.DiveState) and the stored logs:
+
+    IDLE --arm--> ARMED (homing: end switch, then 4900 steps; held at z0)
+    ARMED --start_dive (or P >= DIVE_START_P with DIVE_START = 1), once homed--> DIVING
+    DIVING --log full / DIVE_DURATION / abort--> SURFACING (EEPROM written; motor to 9000)
+    SURFACING --motor at 9000--> SURFACED --disarm--> IDLE
+
+Depth zero: ada-affl-2017 takes p0 when the dive starts (the start point); paper takes
+it at ``arm`` (the agent is at the surface then). Until the dive starts the
+experimenter holds the agent at the plant's z0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ada_ground.control import gains
+from ada_ground.control.hardware import DT_S, HOME_COUNT
+from ada_ground.control.personality import AFFL_2017, personality_code
+from ada_ground.control.state import ControllerState
+from ada_ground.errors import AdaGroundError, UsageError
+from ada_ground.sim import firmware as F
+from ada_ground.sim import logs as L
+from ada_ground.sim import plant as PL
+from ada_ground.sim.actuator import COUNT, HOMING, new_actuator
+from ada_ground.sim.noise import seed_state
+from ada_ground.sim.plant import RANGES, PlantConfig
+from ada_ground.sim.sensor_fast import noise_pa, read_pressure_pa
+from firmware_protocol import DiveState
+from firmware_protocol.params import StartMode, check_value, complete, log_decimation, spec
+
+WAIT_AFTER_HOMING_LOOPS = 40  # the sketch waits 1 s after homing before taking p0
+
+
+class AgentBusyError(AdaGroundError):
+    """The agent refuses a request in its current state (e.g. set_param while diving)."""
+
+    def __init__(self, what: str, state: DiveState) -> None:
+        self.what = what
+        self.state = state
+        super().__init__(f"agent is {state.name.lower()}: cannot {what}")
+
+
+@dataclass(frozen=True, slots=True)
+class Telemetry:
+    """One loop as the agent reports it (units in the names; d_hat in the paper's N/s)."""
+
+    t_s: float
+    state: DiveState
+    z_m: float
+    zdot_m_s: float
+    zddot_m_s2: float
+    z_d_m: float
+    sigma_m_s2: float
+    d_hat_n_s: float
+    alpha_cmd_deg: float
+    gamma_deg: float
+    pressure_pa: float
+    temperature_c: float
+
+
+def plant_config(plant: Mapping[str, float] | None) -> PlantConfig:
+    """PlantConfig from overrides; unknown keys and out-of-range values are UsageErrors."""
+    cfg = PlantConfig()
+    over = dict(plant or {})
+    for key, value in over.items():
+        if key not in RANGES:
+            raise UsageError(f"plant: unknown key {key!r} (allowed: {', '.join(RANGES)})")
+        lo, hi, unit, _ = RANGES[key]
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise UsageError(f"plant.{key}: {value!r} is not a number") from None
+        if not lo <= v <= hi:
+            raise UsageError(f"plant.{key}: {v!r} is out of range (allowed {lo:g} .. {hi:g}"
+                             f"{' ' + unit if unit else ''})")
+    return replace(cfg, **{k: float(v) for k, v in over.items()})
+
+
+class SimAgent:
+    """One simulated ADA; see the module docstring for the state machine."""
+
+    dt_s = DT_S
+
+    def __init__(self, params: Mapping[str, float] | None = None, *,
+                 personality: str = "paper", plant: Mapping[str, float] | None = None,
+                 seed: int = 0) -> None:
+        self._pers = personality_code(personality)
+        self.personality = personality
+        self._params = complete(dict(params or {}))
+        self._cfg = plant_config(plant)
+        self._seed = int(seed)
+        self._eeprom = L.ERASED_EEPROM
+        self._boots = 0
+        self.reboot()
+
+    # --- state ------------------------------------------------------------------------
+    def reboot(self) -> None:
+        """Power cycle: IDLE, motor homed, RAM log lost; EEPROM and parameters kept."""
+        self._state = DiveState.IDLE
+        self._t_s = 0.0
+        self._k = 0
+        self._dive_k = 0
+        self._x = np.array([self._cfg.z0_m, 0.0, 0.0, 0.0])
+        self._act = new_actuator(HOME_COUNT)
+        self._ctl = ControllerState.new()
+        self._rng = np.array([seed_state(self._seed, 1000 + self._boots)], dtype=np.uint64)
+        self._boots += 1
+        self._rec = np.zeros(F.REC_SIZE)
+        self._dive_rec: list[np.ndarray] = []
+        self._ram: bytes | None = None
+        self._start_requested = False
+        self._wait = 0
+        self._p0_pa = self._cfg.p_atm_pa + self._cfg.rho_water * self._cfg.g_m_s2 * max(
+            self._cfg.z0_m, 0.0)
+        self._repack()
+        self._last: Telemetry | None = None
+
+    def _repack(self) -> None:
+        self._p64 = gains.pack(self._params)
+        self._p32 = self._p64.astype(np.float32)
+        self._pv = self._cfg.to_vector(noise_pa(int(self._params["SENS_OSR"])))
+        self._n_dive = min(int(round(self._params["DIVE_DURATION"] / DT_S)),
+                           L.capacity_loops(self._pers, log_decimation(self._params)))
+
+    @property
+    def state(self) -> DiveState:
+        return self._state
+
+    @property
+    def params(self) -> dict[str, float]:
+        return dict(self._params)
+
+    def set_param(self, name: str, value: float) -> float:
+        """Validate and store one parameter (ParamError if bad); refused while diving."""
+        if self._state == DiveState.DIVING:
+            raise AgentBusyError(f"set {name}", self._state)
+        stored = check_value(spec(name), value)
+        self._params[name] = stored
+        self._repack()
+        return stored
+
+    def arm(self) -> None:
+        """IDLE -> ARMED: start homing; the paper personality takes p0 now."""
+        if self._state != DiveState.IDLE:
+            raise AgentBusyError("arm", self._state)
+        self._state = DiveState.ARMED
+        self._act[HOMING] = 0
+        self._wait = 0
+        self._start_requested = False
+        if self._pers != AFFL_2017:
+            self._p0_pa = self._read_pressure()
+
+    def disarm(self) -> None:
+        """ARMED or SURFACED -> IDLE (the agent is picked up and held at z0 again)."""
+        if self._state in (DiveState.DIVING, DiveState.SURFACING):
+            raise AgentBusyError("disarm", self._state)
+        self._state = DiveState.IDLE
+        self._x[:] = (self._cfg.z0_m, 0.0, 0.0, 0.0)
+
+    def start_dive(self) -> None:
+        """Request the dive; it begins once homing and the 1 s wait are done."""
+        if self._state != DiveState.ARMED:
+            raise AgentBusyError("start a dive", self._state)
+        self._start_requested = True
+
+    def abort(self) -> None:
+        """DIVING -> SURFACING with the records so far stored; ARMED -> IDLE."""
+        if self._state == DiveState.DIVING:
+            self._end_dive()
+        elif self._state == DiveState.ARMED:
+            self._state = DiveState.IDLE
+
+    def logs(self) -> dict[int, bytes]:
+        """Log id -> raw image as the device stores it (1 EEPROM, 2 RAM log if any)."""
+        out = {1: self._eeprom}
+        if self._ram is not None:
+            out[2] = self._ram
+        return out
+
+    def erase_logs(self) -> None:
+        """EEPROM back to erased (0xFF), RAM log dropped; refused while diving."""
+        if self._state == DiveState.DIVING:
+            raise AgentBusyError("erase logs", self._state)
+        self._eeprom = L.ERASED_EEPROM
+        self._ram = None
+
+    # --- the loop -----------------------------------------------------------------------
+    def _read_pressure(self) -> float:
+        x = self._x
+        _, _, _, _, pg, _ = PL.forces(self._t_s, x[0], x[1], x[2], x[3], 0.0, self._pv)
+        return read_pressure_pa(self._pv[PL.P_ATM] + pg, self._pv[PL.NOISE_PA], self._rng)
+
+    def _mode(self) -> int:
+        st = self._state
+        if st == DiveState.ARMED:
+            if self._act[HOMING] < 2:
+                return F.M_HOMING
+            if self._start_requested or (
+                    self._params["DIVE_START"] == StartMode.PRESSURE
+                    and self._rec[F.R_P] >= 100.0 * self._params["DIVE_START_P"]):
+                self._start_requested = True
+                self._wait += 1
+                if self._wait >= WAIT_AFTER_HOMING_LOOPS:
+                    self._begin_dive()
+                    return F.M_DIVING
+            return F.M_HELD
+        if st == DiveState.DIVING:
+            return F.M_DIVING
+        if st == DiveState.SURFACING:
+            return F.M_SURFACING
+        if st == DiveState.SURFACED:
+            return F.M_FREE
+        return F.M_HELD
+
+    def _begin_dive(self) -> None:
+        if self._pers == AFFL_2017:
+            self._p0_pa = self._read_pressure()
+        self._state = DiveState.DIVING
+        self._dive_k = 0
+        self._dive_rec = []
+        self._ctl.reset()
+
+    def _end_dive(self) -> None:
+        rec = np.array(self._dive_rec) if self._dive_rec else np.zeros((0, F.REC_SIZE))
+        dec = log_decimation(self._params)
+        self._eeprom = L.eeprom_image(self._pers, rec, self._params, dec)
+        self._ram = L.ram_image(rec, self._params)
+        self._last_dive = rec
+        self._state = DiveState.SURFACING
+
+    def step(self) -> Telemetry:
+        """Advance one 25 ms loop (plant + sensor + firmware) and report it."""
+        mode = self._mode()
+        k = self._dive_k if mode == F.M_DIVING else self._k
+        c = self._ctl
+        F.tick(mode, self._pers, k, self._t_s, self._x, self._act, c.cs64, c.cs32, c.psi64,
+               c.psi32, c.out, self._p64, self._p32, self._pv, self._rng, self._p0_pa,
+               self._rec)
+        rec = self._rec
+        if mode == F.M_DIVING:
+            self._dive_rec.append(rec.copy())
+            self._dive_k += 1
+            z_m = rec[F.R_ZM]
+            if self._dive_k >= self._n_dive:
+                self._end_dive()
+        else:
+            z_m = F.depth_from_pressure(self._pers, rec[F.R_P], self._p0_pa, self._p64)
+            if mode == F.M_SURFACING and self._act[COUNT] == 9000:
+                self._state = DiveState.SURFACED
+        self._k += 1
+        self._t_s += DT_S
+        tel = Telemetry(
+            t_s=self._t_s, state=self._state, z_m=float(z_m),
+            zdot_m_s=float(rec[F.R_ZDOT]), zddot_m_s2=float(rec[F.R_ZDDOT]),
+            z_d_m=float(rec[F.R_ZD]), sigma_m_s2=float(rec[F.R_SIGMA]),
+            d_hat_n_s=float(rec[F.R_DHAT]), alpha_cmd_deg=float(rec[F.R_ALPHA]),
+            gamma_deg=float(rec[F.R_GAMMA]), pressure_pa=float(rec[F.R_P]),
+            temperature_c=round(self._cfg.temperature_c, 2))
+        self._last = tel
+        return tel
+
+    # --- for tests and the batch: what the agent cannot measure ----------------------
+    @property
+    def truth(self) -> dict[str, float]:
+        """True depth, velocity and horizontal position now."""
+        return {"z_m": float(self._x[0]), "w_m_s": float(self._x[1]),
+                "x_m": float(self._x[2]), "u_m_s": float(self._x[3])}
+
+    def last_dive_records(self) -> np.ndarray:
+        """(n, REC_SIZE) loop records of the last finished dive (firmware.R_* columns)."""
+        return getattr(self, "_last_dive", np.zeros((0, F.REC_SIZE)))
