@@ -363,3 +363,40 @@ class LogDownload(Op):
         self.retries += 1
         self._last_rx_s = now_s
         self._request()
+
+
+class ParamRead(Op):
+    """PARAM_REQUEST_READ by name until its PARAM_VALUE (``attempts`` sends)."""
+
+    def __init__(self, session: Session, name: str, *, timeout_s: float = 1.0,
+                 attempts: int = 3) -> None:
+        super().__init__(session)
+        self.name = spec(name).name  # ParamError for an unknown name, before sending
+        self.timeout_s = timeout_s
+        self.attempts = attempts
+        self.sent = 0
+        self.value: float | None = None
+        self._deadline_s = 0.0
+
+    def start(self, now_s: float) -> None:
+        self._send(now_s)
+
+    def _send(self, now_s: float) -> None:
+        self.session.request_param(self.name)
+        self.sent += 1
+        self._deadline_s = now_s + self.timeout_s
+
+    def handle(self, event: Event) -> None:
+        super().handle(event)
+        if isinstance(event, ParamReceived) and event.name == self.name and not self.finished:
+            self.value = event.value
+            self.done = True
+
+    def tick(self, now_s: float) -> None:
+        if self.finished or now_s < self._deadline_s:
+            return
+        if self.sent >= self.attempts:
+            self._fail(f"parameter {self.name}: no PARAM_VALUE after {self.sent} requests")
+            return
+        self.retries += 1
+        self._send(now_s)

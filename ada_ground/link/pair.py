@@ -68,6 +68,13 @@ class SessionPair:
             out += self.step()
         return out
 
+    def run_until(self, predicate: Callable[[], bool], max_s: float = 60.0) -> bool:
+        """Step until ``predicate()`` is true (or ``max_s`` of simulated time); its value."""
+        t_end = self.now_s + max_s
+        while not predicate() and self.now_s < t_end:
+            self.step()
+        return predicate()
+
     def run_op(self, op: Op, max_s: float = 30.0) -> Op:
         """Drive ``op`` to its end (or ``max_s`` of simulated time); return it."""
         op.start(self.now_s)

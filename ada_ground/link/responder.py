@@ -155,6 +155,8 @@ class Responder:
     # --- bytes out
     def data_to_send(self, max_bytes: int | None = None) -> bytes:
         """Framed bytes, at most ``max_bytes`` (None: everything queued)."""
+        if max_bytes is not None and len(self._held) > max_bytes:
+            return b""
         out = bytearray(self._held)
         self._held = b""
         while max_bytes is None or len(out) < max_bytes:
@@ -296,7 +298,7 @@ class Responder:
     def _on_log_request_list(self, msg: mavlink.MAVLink_message) -> None:
         if not self._for_us(msg):
             return
-        logs = {k: v for k, v in self.agent.logs().items() if v}
+        logs = self._logs()
         if not logs:
             self._replies.append(mavlink.MAVLink_log_entry_message(0, 0, 0, 0, 0))
             return
@@ -306,13 +308,18 @@ class Responder:
                 self._replies.append(mavlink.MAVLink_log_entry_message(
                     log_id, len(logs), last, 0, len(logs[log_id])))
 
+    def _logs(self) -> dict[int, bytes]:
+        """The agent's logs, without empty or erased (all 0xFF) images."""
+        return {k: bytes(v) for k, v in self.agent.logs().items()
+                if v and bytes(v).count(0xFF) != len(v)}
+
     def _on_log_request_data(self, msg: mavlink.MAVLink_message) -> None:
         if not self._for_us(msg):
             return
         if self._diving():
             self._status("log download refused while diving")
             return
-        image = self.agent.logs().get(msg.id)
+        image = self._logs().get(msg.id)
         if not image:
             self._status(f"no log {msg.id}")
             return
