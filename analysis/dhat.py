@@ -41,6 +41,7 @@ class Dhat:
     source: str  # "logged" or "replay"
     fs_hz: float
     check: ReplayCheck | None
+    replay: pd.DataFrame | None  # the replayed law's outputs (on-board ż, z̈, σ, d̂), if run
 
 
 def logged(frame: pd.DataFrame | None) -> tuple[np.ndarray, np.ndarray] | None:
@@ -56,8 +57,8 @@ def logged(frame: pd.DataFrame | None) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def replayed(samples_40hz: pd.DataFrame | None, params: Mapping[str, float],
-             personality: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """(t, d̂) from replaying the control law over the 40 Hz depth, or None without it."""
+             personality: str) -> pd.DataFrame | None:
+    """The control law replayed over the 40 Hz depth (columns of ``replay``), or None."""
     if samples_40hz is None or len(samples_40hz) < 8:
         return None
     try:
@@ -70,7 +71,7 @@ def replayed(samples_40hz: pd.DataFrame | None, params: Mapping[str, float],
         out = replay(t, z, dict(params), personality=personality)
     except Exception as exc:  # the replay's own errors carry their message
         raise AnalysisError(f"replay of d_hat failed: {exc}") from exc
-    return out["t_s"].to_numpy(dtype=float), out[COLUMN].to_numpy(dtype=float)
+    return out
 
 
 def compare(t_log: np.ndarray, d_log: np.ndarray, t_rep: np.ndarray, d_rep: np.ndarray
@@ -88,7 +89,9 @@ def dhat(records_2hz: pd.DataFrame | None, samples_40hz: pd.DataFrame | None,
          params: Mapping[str, float], personality: str) -> Dhat | None:
     """d̂ of one trial: logged where logged, else replayed; None when neither is possible."""
     log = logged(records_2hz) or logged(samples_40hz)
-    rep = replayed(samples_40hz, params, personality)
+    frame = replayed(samples_40hz, params, personality)
+    rep = None if frame is None else (frame["t_s"].to_numpy(float),
+                                      frame[COLUMN].to_numpy(float))
     check = compare(*log, *rep) if log is not None and rep is not None else None
     if log is not None:
         t, d = uniform(*log, what="d_hat")
@@ -98,4 +101,4 @@ def dhat(records_2hz: pd.DataFrame | None, samples_40hz: pd.DataFrame | None,
         source = "replay"
     else:
         return None
-    return Dhat(t, d, source, 1.0 / float(np.median(np.diff(t))), check)
+    return Dhat(t, d, source, 1.0 / float(np.median(np.diff(t))), check, frame)

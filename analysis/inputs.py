@@ -154,8 +154,7 @@ def _decode_image(path: Path, data: bytes) -> tuple[str, pd.DataFrame | None,
             from firmware_protocol import ramlog
             return "ram", None, ramlog.to_frame(ramlog.decode(data))
         from firmware_protocol import textdump
-        text = data.decode("ascii", errors="replace")
-        return "textdump", None, textdump.parse(text).frame
+        return "textdump", None, textdump.to_frame(textdump.decode(data))
     except ProtocolError as exc:
         raise InputError(path, str(exc)) from None
     except ImportError as exc:
@@ -170,14 +169,19 @@ def load_file(path: Path, overrides: Mapping[str, float] | None = None) -> Trial
     except OSError as exc:
         raise InputError(path, f"cannot read: {exc.strerror}") from None
     kind, rec, sam = _decode_image(path, data)
+    notes: list[str] = [] if overrides else [
+        f"{path.name}: published firmware constants assumed (no parameter file)"]
+    if sam is not None:
+        lost = int(sam[["z_m", "gamma_deg"]].isna().any(axis=1).sum())
+        if lost:
+            sam = sam.dropna(subset=["z_m", "gamma_deg"]).reset_index(drop=True)
+            notes.append(f"{path.name}: {lost} unrecovered samples interpolated")
     for frame in (rec, sam):
         if frame is not None and len(frame) < 8:
             raise InputError(path, f"only {len(frame)} samples decoded")
     params = fp.complete({**PUBLISHED, **(overrides or {})})
-    notes = () if overrides else (
-        "published firmware constants assumed (no parameter file)",)
     return Trial(path.stem, controller_of(params), experiment_of(params), str(path), kind,
-                 PUBLISHED_PERSONALITY, params, rec, sam, None, notes)
+                 PUBLISHED_PERSONALITY, params, rec, sam, None, tuple(notes))
 
 
 def find_folders(path: Path) -> list[Path]:

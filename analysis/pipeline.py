@@ -107,14 +107,20 @@ class Report:
     differentiator: Differentiator
 
 
-def _on_board_checks(trial: Trial, te: TrackingError) -> tuple[EstimateCheck, ...]:
-    """Our ż against the logged observer estimate (2 Hz records), where there is one."""
+def _on_board_checks(trial: Trial, te: TrackingError, dh: dhat_mod.Dhat | None
+                     ) -> tuple[EstimateCheck, ...]:
+    """Our ż against the logged observer ż (2 Hz records), and our σ against the
+    on-board σ of the replayed law (40 Hz), where they exist."""
+    out = []
     rec = trial.records_2hz
-    if rec is None or trial.samples_40hz is None or "zdot_m_s" not in rec.columns:
-        return ()
-    c = check_against("zdot", te.t_s, te.zdot_m_s, rec["t_s"].to_numpy(float),
-                      rec["zdot_m_s"].to_numpy(float))
-    return (c,) if c is not None else ()
+    if rec is not None and trial.samples_40hz is not None and "zdot_m_s" in rec.columns:
+        out.append(check_against("zdot", te.t_s, te.zdot_m_s, rec["t_s"].to_numpy(float),
+                                 rec["zdot_m_s"].to_numpy(float)))
+    if dh is not None and dh.replay is not None:
+        f = dh.replay
+        out.append(check_against("sigma", te.t_s, te.sigma_m_s2, f["t_s"].to_numpy(float),
+                                 f["sigma_m_s2"].to_numpy(float)))
+    return tuple(c for c in out if c is not None)
 
 
 def analyse_trial(trial: Trial, diff: Differentiator = DEFAULT_DIFF) -> TrialResult:
@@ -140,7 +146,7 @@ def analyse_trial(trial: Trial, diff: Differentiator = DEFAULT_DIFF) -> TrialRes
     if kind == Profile.ISOBAR or trial.truth is not None or trial.experiment == "waves":
         waves = wave_motion(t, z, trial.truth)
     return TrialResult(trial, te, from_tracking(te), bounds, met, energy, dh, spec, line,
-                       waves, _on_board_checks(trial, te))
+                       waves, _on_board_checks(trial, te, dh))
 
 
 def compensation(results: Sequence[TrialResult]) -> dict[str, float]:

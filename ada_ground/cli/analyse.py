@@ -1,14 +1,82 @@
-"""`ada-ground analyse`: not built yet."""
+"""`ada-ground analyse`: dive logs -> report.rrd, report.html and metrics.json (issue 5)."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Annotated
+
 import typer
 
-from ada_ground.cli._stub import register_stub
+from ada_ground.errors import UsageError
 
 HELP = "Turn dive logs into the paper's analyses: report, metrics, Rerun recording"
 
+app = typer.Typer(help=HELP, no_args_is_help=True)
 
-def register(app: typer.Typer) -> None:
-    """Add `analyse` to the main app."""
-    register_stub(app, "analyse", HELP)
+
+def rerun_executable() -> str:
+    """The ``rerun`` CLI of this environment (beside the interpreter), else on PATH."""
+    beside = Path(sys.executable).with_name("rerun")
+    if beside.exists():
+        return str(beside)
+    found = shutil.which("rerun")
+    if found is None:
+        raise UsageError("the rerun viewer is not installed (pip install rerun-sdk)")
+    return found
+
+
+def open_viewer(rrd: Path) -> subprocess.Popen:
+    """Spawn the native Rerun viewer on the recording (detached from this process)."""
+    return subprocess.Popen([rerun_executable(), str(rrd)], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def serve_command(rrd: Path, web_port: int, grpc_port: int) -> list[str]:
+    """The rerun CLI call that serves the web viewer on loopback only.
+
+    rerun's Python serve functions bind 0.0.0.0; the CLI's ``--bind`` sets the address of
+    both its web-viewer HTTP server and its gRPC proxy."""
+    return [rerun_executable(), "--web-viewer", "--bind", "127.0.0.1",
+            "--web-viewer-port", str(web_port), "--port", str(grpc_port), str(rrd)]
+
+
+@app.command("report")
+def report(
+    inputs: Annotated[list[Path], typer.Argument(
+        metavar="INPUT...", help="log folders, EEPROM images or text dumps")],
+    out: Annotated[Path, typer.Option("--out", help="output directory")],
+    label: Annotated[list[str] | None, typer.Option(
+        "--label", help="group name: once for all inputs, or once per input")] = None,
+    params: Annotated[Path | None, typer.Option(
+        "--params", help="parameter file (JSON/TOML) for images and dumps")] = None,
+    open_: Annotated[bool, typer.Option("--open", help="spawn the Rerun viewer")] = False,
+    serve: Annotated[bool, typer.Option(
+        "--serve", help="serve the web viewer on 127.0.0.1 until Ctrl-C")] = False,
+    web_port: Annotated[int, typer.Option("--web-port", help="web viewer port")] = 9090,
+    grpc_port: Annotated[int, typer.Option("--grpc-port", help="gRPC port")] = 9876,
+) -> None:
+    """Analyse INPUT... and write report.rrd, report.html and metrics.json to --out."""
+    from analysis.report import run
+    from analysis.terminal import print_summary
+
+    result, written = run(inputs, out, label or (), params)
+    print_summary(result, written.paths())
+    if open_:
+        open_viewer(written.rrd)
+    if serve:
+        cmd = serve_command(written.rrd, web_port, grpc_port)
+        typer.echo(f"serving http://127.0.0.1:{web_port} (Ctrl-C to stop)")
+        proc = subprocess.Popen(cmd)
+        try:
+            proc.wait()
+        except KeyboardInterrupt:
+            proc.terminate()
+            proc.wait(timeout=10)
+
+
+def register(main: typer.Typer) -> None:
+    """Add the `analyse` group to the main app."""
+    main.add_typer(app, name="analyse", help=HELP)

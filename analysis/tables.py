@@ -1,0 +1,154 @@
+"""The report's tables as plain rows (header + str cells), shared by every writer."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from analysis.metrics import MeanStd, mean_std
+from analysis.pipeline import Report
+
+# The paper's Ē of eq. (22), §IV-C, keyed (experiment, controller).
+PAPER_ENERGY = {("hold", "AFFL"): 26.06, ("hold", "FL"): 26.54,
+                ("sine", "AFFL"): 26.32, ("sine", "FL"): 26.09}
+
+
+@dataclass(frozen=True)
+class Table:
+    """A titled table of already formatted cells."""
+
+    title: str
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+def num(x: float | None, digits: int = 4) -> str:
+    """A number in ``digits`` significant figures, '–' for missing."""
+    if x is None or not math.isfinite(x):
+        return "–"
+    return f"{x:.{digits}g}"
+
+
+def pm(s: MeanStd, scale: float = 1.0, digits: int = 3) -> str:
+    """'mean ± std' (or '–' when no trial has a value)."""
+    if s.n == 0:
+        return "–"
+    return f"{num(s.mean * scale, digits)} ± {num(s.std * scale, 2)}"
+
+
+def summary_table(report: Report) -> Table:
+    """Per experiment and controller: mean ± std of the tracking metrics (n trials)."""
+    rows = []
+    for g, st in report.by_experiment_controller.items():
+        exp, ctrl = g.split("/", 1)
+        rows.append((exp, ctrl, str(st["rms_error_m"].n), pm(st["rms_error_m"], 100),
+                     pm(st["steady_state_error_m"], 100), pm(st["steady_state_rms_m"], 100),
+                     pm(st["settling_time_s"]), pm(st["overshoot_m"], 100),
+                     pm(st["bound_m_s3"]), pm(st["energy"])))
+    return Table("Tracking per experiment and controller (mean ± std over trials)",
+                 ("experiment", "controller", "n", "RMS z̃ [cm]", "steady z̃ mean [cm]",
+                  "steady z̃ RMS [cm]", "settling [s]", "overshoot [cm]",
+                  "ε̂ or |d|/m [m/s³]", "E [rad²/s]"), tuple(rows))
+
+
+def trials_table(report: Report) -> Table:
+    """One row per trial."""
+    rows = []
+    for r in report.results:
+        m, t = r.metrics, r.trial
+        peaks = ", ".join(f"{f:.3f}" for f in (r.spectrum.peak_freqs_hz[:3] if r.spectrum
+                                                 else [])) or "–"
+        rows.append((t.experiment, t.controller, t.name, num(m.duration_s, 3),
+                     num(m.rms_error_m * 100, 3), num(m.steady_state_error_m * 100, 3),
+                     num(m.settling_time_s, 3), num(m.iae_m_s, 3),
+                     num(r.energy.e_motor_rad2_s), peaks))
+    return Table("Trials", ("experiment", "controller", "trial", "duration [s]", "RMS z̃ [cm]",
+                            "steady z̃ [cm]", "settling [s]", "IAE [m·s]", "E [rad²/s]",
+                            "d̂ peaks [Hz]"), tuple(rows))
+
+
+def energy_table(report: Report) -> Table:
+    """Ē per experiment and controller (eq. 22) beside the paper's values."""
+    rows = []
+    for g, st in report.by_experiment_controller.items():
+        exp, ctrl = g.split("/", 1)
+        paper = PAPER_ENERGY.get((exp, ctrl))
+        rows.append((exp, ctrl, str(st["energy"].n), pm(st["energy"]),
+                     pm(st["energy_gear_rad2_s"]), num(paper) if paper else "–"))
+    return Table("Motor energy E = ∫γ̇² dt (eq. 22)",
+                 ("experiment", "controller", "n", "Ē, γ = motor angle [rad²/s]",
+                  "Ē, γ = gear angle [rad²/s]", "paper's Ē"), tuple(rows))
+
+
+def compensation_table(report: Report) -> Table:
+    """Per experiment: ε̂ (AFFL), m⁻¹|d| (FL) from the portraits and the share compensated."""
+    rows = []
+    for exp, share in report.compensated.items():
+        eps = mean_std(r.bounds.bound_m_s3 for r in report.results
+                       if r.trial.experiment == exp and r.trial.controller == "AFFL")
+        d = mean_std(r.bounds.bound_m_s3 for r in report.results
+                     if r.trial.experiment == exp and r.trial.controller == "FL")
+        rows.append((exp, pm(eps), pm(d), "–" if not math.isfinite(share)
+                     else f"{100 * share:.0f} %"))
+    return Table("Modelling error read off the phase portraits (eqs. 8, 19, 20)",
+                 ("experiment", "ε̂ AFFL [m/s³]", "m⁻¹|d| FL [m/s³]", "compensated"),
+                 tuple(rows))
+
+
+def waves_table(report: Report) -> Table | None:
+    """Wave motion per trial, where any trial has one."""
+    rows = []
+    for r in report.results:
+        if r.waves is None:
+            continue
+        w = r.waves
+        rows.append((r.trial.experiment, r.trial.controller, r.trial.name,
+                     num(w.vertical_period_s, 3), num(w.vertical_amplitude_m * 1000, 3),
+                     num(w.pressure_depth_amplitude_m * 1000, 3),
+                     num(w.horizontal_amplitude_m * 1000, 3), num(w.drift_m_s * 1000, 3),
+                     "truth" if w.from_truth else "logged depth"))
+    if not rows:
+        return None
+    return Table("Motion on waves", ("experiment", "controller", "trial", "period [s]",
+                                     "vertical amp. [mm]", "pressure-depth amp. [mm]",
+                                     "horizontal amp. [mm]", "drift [mm/s]", "from"),
+                 tuple(rows))
+
+
+def all_tables(report: Report) -> list[Table]:
+    """Every table in report order."""
+    out = [summary_table(report), compensation_table(report), energy_table(report)]
+    w = waves_table(report)
+    if w is not None:
+        out.append(w)
+    out.append(trials_table(report))
+    return out
+
+
+def markdown(table: Table) -> str:
+    """A GitHub-style markdown table with its title."""
+    lines = [f"### {table.title}", "", "| " + " | ".join(table.header) + " |",
+             "|" + "---|" * len(table.header)]
+    lines += ["| " + " | ".join(row) + " |" for row in table.rows]
+    return "\n".join(lines) + "\n"
+
+
+def metrics_markdown(report: Report) -> str:
+    """Markdown of the summary, compensation, waves and trials tables."""
+    parts = [markdown(summary_table(report)), markdown(compensation_table(report))]
+    w = waves_table(report)
+    if w is not None:
+        parts.append(markdown(w))
+    parts.append(markdown(trials_table(report)))
+    return "# ADA analysis report\n\n" + "\n".join(parts)
+
+
+def energy_markdown(report: Report) -> str:
+    """Markdown of the energy table with the note on γ."""
+    return (markdown(energy_table(report)) + "\n" + ENERGY_NOTE + "\n")
+
+
+ENERGY_NOTE = (
+    "γ is the motor angle as the paper defines it: 256 × the logged gear-wheel angle, in "
+    "radians; γ̇ by forward differences at the log rate. The paper's Ē ≈ 26 does not state "
+    "its unit of γ; our numbers are not tuned to match it (see docs/analysis.md).")
