@@ -12,10 +12,11 @@ Layout (little-endian, SPEC.md "Log formats"):
      12    4 u32         dive start [unix s] (0 = unknown)
      16    4 u32         dive start [ms since boot]
      20    8 u8[8]       parameter snapshot hash (_layout.param_hash)
-     28   24 float32[6]  value of one count (LSB) per field, layout order; unused 0
-     52    1 u8          controller (CTRL_KIND; 255 = unknown)
-     53    1 u8          profile (PROF_KIND; 255 = unknown)
-     54    6 u8[6]       reserved, 0
+     28   12 u16[6]      LSB mantissa m per field, layout order (unused 0)
+     40    6 i8[6]       LSB exponent e per field: one count is m * 10**e units
+     46    1 u8          controller (CTRL_KIND; 255 = unknown)
+     47    1 u8          profile (PROF_KIND; 255 = unknown)
+     48   12 u8[12]      reserved, 0
      60    4 u32         CRC-32 (zlib) of all 2048 bytes except these 4
      64  n*r             records: r = 12 (layout 1) or 8 (layout 2); then 0x00 to 2048
 
@@ -29,7 +30,7 @@ from __future__ import annotations
 
 import math
 import struct
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,10 +54,11 @@ FORMAT = "eeprom-v2"
 MAGIC = b"ADA2"
 VERSION = 2
 IMAGE_SIZE = 2048
-HEADER = struct.Struct("<4sBBHHHII8s6fBB6sI")
+HEADER = struct.Struct("<4sBBHHHII8s6H6bBB12sI")
 HEADER_SIZE = HEADER.size  # 64
 CRC_OFFSET = 60
-SCALES_OFFSET = 28
+MANTISSA_OFFSET = 28
+EXPONENT_OFFSET = 40
 PERIOD_MS = 500
 MISSING = -32768  # int16 count meaning NaN
 Q_MAX = 32767
@@ -74,18 +76,44 @@ def capacity(layout: int) -> int:
     return (IMAGE_SIZE - HEADER_SIZE) // (2 * len(LAYOUTS[layout]))
 
 
-def _f32(x: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", x))[0]
+Scale = tuple[int, int]  # (mantissa m, exponent e): one count is m * 10**e
+
+
+def lsb_value(scale: Scale) -> float:
+    """m * 10**e as a float (division by an exact power of ten when e < 0)."""
+    m, e = scale
+    return m / 10.0 ** (-e) if e < 0 else m * 10.0 ** e
+
+
+def to_scale(lsb: object) -> Scale:
+    """A positive LSB (float, or an (m, e) pair) as the (m, e) pair with the smallest
+    mantissa that represents it exactly (1e-4 -> (1, -4), 0.0015 -> (15, -4))."""
+    if isinstance(lsb, tuple):
+        if (len(lsb) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in lsb)
+                and 1 <= lsb[0] <= 65535 and -128 <= lsb[1] <= 127):
+            return (int(lsb[0]), int(lsb[1]))
+        raise EncodeError(FORMAT, f"scale {lsb!r}: need (m, e) with 1 <= m <= 65535, "
+                          "-128 <= e <= 127")
+    try:
+        x = float(lsb)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        x = math.nan
+    if math.isfinite(x) and x > 0:
+        for e in range(30, -31, -1):
+            m = round(x / lsb_value((1, e)))
+            if 1 <= m <= 65535 and abs(lsb_value((m, e)) - x) <= 1e-12 * x:
+                return (m, e)
+    raise EncodeError(FORMAT, f"scale {lsb!r} is not m * 10**e with 1 <= m <= 65535")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
 class V2Log:
     """A decoded v2 image. ``counts`` is (n, k) read-only int16 in layout order,
-    ``scales`` the LSB of each field (float32 values, as stored)."""
+    ``scales`` the LSB of each field as (m, e) pairs (floats are converted)."""
 
     layout: int
     counts: np.ndarray
-    scales: tuple[float, ...]
+    scales: tuple[Scale, ...]
     period_ms: int = PERIOD_MS
     dive_start_unix_s: int = 0
     dive_start_ms: int = 0
@@ -106,17 +134,7 @@ class V2Log:
         object.__setattr__(self, "counts", frozen(c, np.int16))
         if len(self.scales) != k:
             raise EncodeError(FORMAT, f"need {k} scales, got {len(self.scales)}")
-        scales = []
-        for name, s in zip(LAYOUTS[self.layout], self.scales, strict=True):
-            try:
-                s32 = _f32(float(s))
-            except (OverflowError, TypeError, ValueError):
-                s32 = math.nan
-            if not (math.isfinite(s32) and s32 > 0):
-                raise EncodeError(FORMAT, f"scale of {name} must be a positive float32, "
-                                  f"got {s!r}")
-            scales.append(s32)
-        object.__setattr__(self, "scales", tuple(scales))
+        object.__setattr__(self, "scales", tuple(to_scale(x) for x in self.scales))
         check_uint(FORMAT, "period_ms", self.period_ms, 16)
         if self.period_ms == 0:
             raise EncodeError(FORMAT, "period_ms must be > 0")
@@ -147,7 +165,11 @@ class V2Log:
 
     def values(self) -> np.ndarray:
         """(n, k) float64 values in the fields' units; NaN where not available."""
-        v = self.counts.astype(np.float64) * np.asarray(self.scales, dtype=np.float64)
+        m = np.array([x[0] for x in self.scales], dtype=np.float64)
+        e = np.array([x[1] for x in self.scales])
+        c = self.counts.astype(np.float64) * m
+        v = np.where(e < 0, c / 10.0 ** np.abs(e).astype(np.float64),
+                     c * 10.0 ** np.maximum(e, 0).astype(np.float64))
         v[self.counts == MISSING] = np.nan
         return v
 
@@ -160,7 +182,7 @@ def quantise(name: str, values: np.ndarray, scale: float, clip: bool) -> np.ndar
     nan = np.isnan(values)
     over = ~nan & (np.abs(q) > Q_MAX)
     if np.any(over) and not clip:
-        bad = values[over][0]
+        bad = float(values[over][0])
         raise EncodeError(FORMAT, f"{name} = {bad!r} is outside +-{Q_MAX * scale:g} "
                           f"(LSB {scale:g}); choose a larger scale or clip")
     q = np.clip(np.where(nan, 0, q), -Q_MAX, Q_MAX).astype(np.int16)
@@ -189,10 +211,8 @@ def from_values(z_m: npt.ArrayLike, zdot_m_s: npt.ArrayLike, alpha_cmd_deg: npt.
     sc = dict(DEFAULT_SCALES)
     sc.update(scales or {})
     fields = LAYOUTS[layout]
-    lsb = [_f32(float(sc[f])) if float(sc[f]) > 0 else 0.0 for f in fields]
-    if not all(math.isfinite(s) and s > 0 for s in lsb):
-        raise EncodeError(FORMAT, f"scales must be positive and finite, got {lsb}")
-    cols = [quantise(f, as_column(FORMAT, f, v, n), s, clip)
+    lsb = [to_scale(sc[f]) for f in fields]
+    cols = [quantise(f, as_column(FORMAT, f, v, n), lsb_value(s), clip)
             for f, v, s in zip(fields, given, lsb, strict=True)]
     counts = np.stack(cols, axis=1) if n else np.empty((0, len(fields)), np.int16)
     phash = NO_HASH if params is None else param_hash(params)
@@ -213,10 +233,12 @@ def encode(log: V2Log) -> bytes:
     """The 2048-byte image with its CRC-32."""
     if not isinstance(log, V2Log):
         raise EncodeError(FORMAT, f"expected V2Log, got {type(log).__name__}")
-    scales = list(log.scales) + [0.0] * (6 - len(log.scales))
+    pad = [(0, 0)] * (6 - len(log.scales))
+    mant = [m for m, _ in list(log.scales) + pad]
+    expo = [e for _, e in list(log.scales) + pad]
     head = HEADER.pack(MAGIC, VERSION, log.layout, HEADER_SIZE, log.period_ms, log.n_records,
-                       log.dive_start_unix_s, log.dive_start_ms, log.param_hash, *scales,
-                       log.controller, log.profile, b"\0" * 6, 0)
+                       log.dive_start_unix_s, log.dive_start_ms, log.param_hash, *mant, *expo,
+                       log.controller, log.profile, b"\0" * 12, 0)
     body = log.counts.astype("<i2").tobytes()
     image = bytearray(head + body + b"\0" * (IMAGE_SIZE - HEADER_SIZE - len(body)))
     struct.pack_into("<I", image, CRC_OFFSET,
@@ -234,7 +256,7 @@ def decode(data: bytes) -> V2Log:
         raise DecodeError(FORMAT, 0, "erased EEPROM (all 0xFF): no log")
     (magic, version, layout, hsize, period_ms, n, start_unix, start_ms, phash, *rest
      ) = unpack(FORMAT, HEADER, data)
-    scales_all, (controller, profile, _reserved, crc) = rest[:6], rest[6:]
+    mant, expo, (controller, profile, _reserved, crc) = rest[:6], rest[6:12], rest[12:]
     if magic != MAGIC:
         raise DecodeError(FORMAT, 0, f"bad magic {magic!r}, expected {MAGIC!r}")
     if version != VERSION:
@@ -253,13 +275,13 @@ def decode(data: bytes) -> V2Log:
         raise DecodeError(FORMAT, 10, f"record count {n} exceeds capacity "
                           f"{capacity(layout)} of layout {layout}")
     k = len(LAYOUTS[layout])
-    scales: Sequence[float] = scales_all[:k]
-    for i, s in enumerate(scales):
-        if not (math.isfinite(s) and s > 0):
-            raise DecodeError(FORMAT, SCALES_OFFSET + 4 * i,
-                              f"scale of {LAYOUTS[layout][i]} is {s!r}, must be > 0")
+    for i in range(k):
+        if mant[i] == 0:
+            raise DecodeError(FORMAT, MANTISSA_OFFSET + 2 * i,
+                              f"LSB mantissa of {LAYOUTS[layout][i]} is 0")
+    scales = tuple(zip(mant[:k], expo[:k], strict=True))
     counts = np.frombuffer(data, dtype="<i2", count=n * k, offset=HEADER_SIZE).reshape(n, k)
-    return V2Log(layout, counts, tuple(scales), period_ms, start_unix, start_ms, phash,
+    return V2Log(layout, counts, scales, period_ms, start_unix, start_ms, phash,
                  controller, profile)
 
 
