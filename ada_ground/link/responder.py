@@ -6,9 +6,9 @@ Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
   so HEARTBEAT (1 Hz) and telemetry (TELEMETRY_RATE_HZ) follow simulated time.
 - ``data_to_send(max_bytes)`` frames what is queued in priority order: replies
   (heartbeats, acks, PARAM_VALUE, LOG_ENTRY), then LOG_DATA of the transfer in
-  progress, then the newest telemetry set. Telemetry is not queued up: a set that
-  could not leave before the next one is replaced (as a UART with a full buffer
-  skips a stream), and no telemetry is sent while a log transfer runs.
+  progress, then telemetry. Telemetry is not queued up: while one set is still
+  leaving, the sets that fall due are skipped (as firmware skips a stream when its
+  UART buffer is full), and no telemetry is sent while a log transfer runs.
 - Parameter writes and log data/erase are refused while diving (the current value is
   echoed / nothing is sent, plus a STATUSTEXT saying why).
 - Parameters live in a :class:`ParamFlash` (a JSON file, like the device's flash) and
@@ -128,7 +128,8 @@ class Responder:
         self.last_telemetry = t
         if self.loops % round(profile.HEARTBEAT_PERIOD_S / self.agent.dt_s) == 0:
             self._replies.append(profile.agent_heartbeat(self.agent.state))
-        if self.loops % _STEPS_PER_TELEMETRY == 0 and not self.transferring:
+        if self.loops % _STEPS_PER_TELEMETRY == 0 and not self.transferring \
+                and not self._telemetry:  # a set still leaving is finished, not replaced
             self._telemetry = telemetry.encode(t)
         return t
 

@@ -1,0 +1,173 @@
+"""Run an agent Responder in real time (x speed) in a thread, behind a paced byte pipe.
+
+The adapter between the sans-I/O responder and anything with a clock: ``sim://``
+(the pyserial handler) and ``sim serve`` (TCP, pty). The agent runs 40 loops per
+second of agent time, ``speed`` agent seconds per wall second. Bytes in both
+directions move at ``baud / 10`` bytes per wall second (8N1), through a token bucket
+the size of a small UART buffer; ``baud = 0`` moves them at once.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from ada_ground.link.responder import Responder
+from firmware_protocol.mavlink import BITS_PER_BYTE
+
+TICK_S = 0.002  # wall-clock granularity of the pump
+BUCKET_BYTES = 256  # burst allowance: about a UART FIFO plus one frame
+MAX_STEPS_PER_TICK = 400  # if the host is too slow for ``speed``, agent time lags
+
+
+class _Bucket:
+    """Token bucket: ``rate`` bytes per second, at most ``cap`` saved (rate 0: unlimited)."""
+
+    def __init__(self, rate_bytes_s: float, cap: float) -> None:
+        self.rate = rate_bytes_s
+        self.cap = cap
+        self.tokens = cap
+        self._t = time.monotonic()
+
+    def refill(self, now: float) -> int | None:
+        if self.rate <= 0:
+            return None
+        self.tokens = min(self.cap, self.tokens + (now - self._t) * self.rate)
+        self._t = now
+        return max(0, int(self.tokens))
+
+    def spend(self, n: int) -> None:
+        if self.rate > 0:
+            self.tokens -= n
+
+
+class AgentRunner:
+    """A responder stepped in a background thread; the host side reads and writes bytes."""
+
+    def __init__(self, responder: Responder, *, speed: float = 1.0, baud: int = 115200) -> None:
+        if speed <= 0:
+            raise ValueError(f"speed must be > 0, not {speed!r}")
+        self.responder = responder
+        self.speed = speed
+        self.baud = baud
+        rate = baud / BITS_PER_BYTE if baud else 0.0
+        self._down = _Bucket(rate, BUCKET_BYTES)
+        self._up = _Bucket(rate, BUCKET_BYTES)
+        self._lock = threading.Condition()
+        self._to_host = bytearray()
+        self._to_agent = bytearray()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: BaseException | None = None
+        self.bytes_down = 0
+        self.bytes_up = 0
+
+    # --- lifecycle
+    def start(self) -> AgentRunner:
+        """Start the thread (returns self)."""
+        self._thread = threading.Thread(target=self._run, name="ada-sim-agent", daemon=True)
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Stop the thread and wake any reader."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        with self._lock:
+            self._lock.notify_all()
+
+    @property
+    def running(self) -> bool:
+        """True while the agent thread runs."""
+        return self._thread is not None and self._thread.is_alive() and not self._stop.is_set()
+
+    # --- host side
+    def write(self, data: bytes) -> None:
+        """Bytes from the host towards the agent."""
+        with self._lock:
+            self._to_agent += data
+
+    def read(self, size: int, timeout_s: float | None) -> bytes:
+        """Up to ``size`` bytes for the host; waits up to ``timeout_s`` for the first
+        (None: until ``size`` bytes are there, 0: no waiting)."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        with self._lock:
+            while True:
+                have = len(self._to_host)
+                if have >= size or (have and timeout_s is not None) or not self.running:
+                    break
+                if deadline is not None:
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    self._lock.wait(left)
+                else:
+                    self._lock.wait(0.1)
+            out = bytes(self._to_host[:size])
+            del self._to_host[:size]
+            return out
+
+    @property
+    def in_waiting(self) -> int:
+        """Bytes the host can read now."""
+        with self._lock:
+            return len(self._to_host)
+
+    def reset_input(self) -> None:
+        """Drop what the host has not read."""
+        with self._lock:
+            self._to_host.clear()
+
+    # --- agent thread
+    def _run(self) -> None:
+        try:
+            self._loop()
+        except BaseException as exc:  # reported to the host side, never silently lost
+            self.error = exc
+        finally:
+            self._stop.set()
+            with self._lock:
+                self._lock.notify_all()
+
+    def _loop(self) -> None:
+        r = self.responder
+        dt = r.agent.dt_s
+        t0 = time.monotonic()
+        steps = 0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            # host -> agent
+            budget = self._up.refill(now)
+            with self._lock:
+                n = len(self._to_agent) if budget is None else min(budget, len(self._to_agent))
+                up = bytes(self._to_agent[:n])
+                del self._to_agent[:n]
+            if up:
+                self._up.spend(len(up))
+                self.bytes_up += len(up)
+                r.receive_data(up)
+            # agent loops due by now
+            due = int((now - t0) * self.speed / dt) - steps
+            for _ in range(min(due, MAX_STEPS_PER_TICK)):
+                r.step()
+            steps += max(0, due) if due <= MAX_STEPS_PER_TICK else MAX_STEPS_PER_TICK
+            if due > MAX_STEPS_PER_TICK:  # fall behind instead of spiralling
+                t0 += (due - MAX_STEPS_PER_TICK) * dt / self.speed
+            # agent -> host
+            budget = self._down.refill(time.monotonic())
+            down = r.data_to_send(budget)
+            if down:
+                self._down.spend(len(down))
+                self.bytes_down += len(down)
+                with self._lock:
+                    self._to_host += down
+                    self._lock.notify_all()
+            time.sleep(TICK_S)
+
+
+def describe(runner: AgentRunner) -> dict[str, Any]:
+    """Figures of a runner, for logs and benchmarks."""
+    return {"speed": runner.speed, "baud": runner.baud, "bytes_down": runner.bytes_down,
+            "bytes_up": runner.bytes_up, "agent_time_s": runner.responder.now_s}

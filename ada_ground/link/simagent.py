@@ -1,0 +1,52 @@
+"""Build the responder of a simulated agent from the options ``sim://`` and ``sim serve`` take."""
+
+from __future__ import annotations
+
+import os
+import zlib
+from dataclasses import dataclass
+from typing import Any
+
+from ada_ground.errors import UsageError
+from ada_ground.link.responder import ParamFlash, Responder
+
+PERSONALITIES = ("paper", "ada-affl-2017")
+BUILD_NAMES = {"paper": "paper", "ada-affl-2017": "affl2017"}
+
+
+@dataclass(frozen=True, slots=True)
+class SimOptions:
+    """What a simulated agent is made of; ``flash`` is the parameter file (None: memory)."""
+
+    plan: str | None = None
+    personality: str = "paper"
+    seed: int = 0
+    flash: str | None = None
+
+
+def make_responder(opts: SimOptions) -> Responder:
+    """A fresh simulated agent behind its responder (UsageError for bad options)."""
+    from ada_ground.sim.agent import SimAgent  # the simulator is imported only when used
+
+    if opts.personality not in PERSONALITIES:
+        raise UsageError(f"personality {opts.personality!r} is not one of "
+                         f"{', '.join(PERSONALITIES)}")
+    kwargs: dict[str, Any] = {"personality": opts.personality, "seed": opts.seed}
+    params: dict[str, float] | None = None
+    if opts.plan is not None:
+        plan = _load_plan(opts.plan)
+        params = dict(getattr(plan, "params", {}) or {})
+        plant = getattr(plan, "plant", None)
+        if plant is not None:
+            kwargs["plant"] = plant
+    agent = SimAgent(params, **kwargs)
+    uid = zlib.crc32(f"{opts.personality}/{opts.seed}".encode())
+    flash = ParamFlash(os.path.expanduser(opts.flash) if opts.flash else None)
+    return Responder(agent, flash=flash, build=BUILD_NAMES[opts.personality], uid=uid)
+
+
+def _load_plan(path: str) -> Any:
+    """The simulator's plan loader (it raises UsageError naming the bad key)."""
+    from ada_ground.sim.plan import load_plan
+
+    return load_plan(path)

@@ -1,0 +1,203 @@
+"""A ground Session over a pyserial port: open, pump bytes, drive ops with wall-clock timeouts.
+
+Every PORT is opened with ``serial.serial_for_url`` (a device, ``socket://``, ``sim://``,
+``loop://``...). Timeouts here are wall-clock (``time.monotonic``), so a sped-up
+simulator does not break them.
+"""
+
+from __future__ import annotations
+
+import errno
+import re
+import time
+from collections.abc import Callable
+from typing import Any
+
+import serial
+
+import ada_ground.link  # noqa: F401  (registers sim://)
+from ada_ground.link.events import Event, HeartbeatReceived, IdentityReceived
+from ada_ground.link.ops import Op
+from ada_ground.link.session import Session
+from ada_ground.station.errors import (
+    AgentNotAnsweringError,
+    LinkError,
+    NotMavlinkError,
+    PortBusyError,
+    PortNotFoundError,
+    PortPermissionError,
+)
+from firmware_protocol.mavlink import DEFAULT_BAUD
+
+READ_TIMEOUT_S = 0.01
+LEGACY_HINT = ("it looks like the published firmware's serial text dump; import a capture "
+               "with `ada-ground analyse report <capture.txt>` (the legacy importer)")
+_DUMP_LINE = re.compile(rb"(-?\d+\.\d{6}, -?\d+\.\d{6}|dummy|up, up, up you go|----------)")
+
+
+def open_port(url: str, *, baud: int = DEFAULT_BAUD) -> serial.SerialBase:
+    """Open ``url`` with pyserial; one clear error for a missing, forbidden or busy port."""
+    is_device = "://" not in url
+    kwargs: dict[str, Any] = {"baudrate": baud, "timeout": READ_TIMEOUT_S,
+                              "write_timeout": 5.0}
+    if is_device:
+        kwargs["exclusive"] = True  # another ground station on the port is 'busy'
+    try:
+        return serial.serial_for_url(url, **kwargs)
+    except ValueError as exc:  # unknown URL scheme, bad baud rate
+        raise LinkError(url, str(exc)) from None
+    except serial.SerialException as exc:
+        raise _port_error(url, exc) from None
+    except OSError as exc:
+        raise _port_error(url, exc) from None
+
+
+def _port_error(url: str, exc: BaseException) -> LinkError:
+    code = getattr(exc, "errno", None)
+    text = str(exc)
+    if code == errno.ENOENT or "No such file" in text or "could not open port" in text \
+            and "No such" in text:
+        return PortNotFoundError(url, "no such port (is the agent plugged in? "
+                                 "list ports with `python -m serial.tools.list_ports`)")
+    if code in (errno.EACCES, errno.EPERM) or "Permission denied" in text:
+        return PortPermissionError(url, "permission denied; on Linux add yourself to the "
+                                   "dialout group (`sudo usermod -aG dialout $USER`, then "
+                                   "log in again)")
+    if code == errno.EBUSY or "exclusively lock" in text or "busy" in text.lower():
+        return PortBusyError(url, "port busy: another program has it open")
+    if code == errno.ECONNREFUSED or "Connection refused" in text:
+        return PortNotFoundError(url, "connection refused (is `ada-ground sim serve` running?)")
+    return LinkError(url, f"cannot open: {text}")
+
+
+def looks_like_text_dump(sample: bytes) -> bool:
+    """True if ``sample`` has lines like the published firmware prints."""
+    return len(_DUMP_LINE.findall(sample)) >= 2
+
+
+Listener = Callable[[Event], None]
+
+
+class Link:
+    """One open port and its Session; ``pump`` moves bytes, ``run`` drives an op."""
+
+    def __init__(self, port: serial.SerialBase, *, name: str | None = None,
+                 session: Session | None = None) -> None:
+        self.port = port
+        self.name = name or str(port.port)
+        self.session = session or Session()
+        self.listeners: list[Listener] = []
+        self.raw_listeners: list[Callable[[bytes], None]] = []
+        self.opened_s = time.monotonic()
+        self.last_heartbeat_s: float | None = None
+
+    @classmethod
+    def open(cls, url: str, *, baud: int = DEFAULT_BAUD, record: bool = False) -> Link:
+        """Open ``url`` and wrap it."""
+        return cls(open_port(url, baud=baud), name=url, session=Session(record=record))
+
+    def close(self) -> None:
+        """Close the port."""
+        try:
+            self.port.close()
+        except (OSError, serial.SerialException):
+            pass
+
+    def __enter__(self) -> Link:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- pumping
+    def _read(self) -> bytes:
+        try:
+            n = self.port.in_waiting
+            return self.port.read(n if n > 0 else 1)
+        except (OSError, serial.SerialException) as exc:
+            raise LinkError(self.name, f"port failed: {exc}") from None
+
+    def _write(self) -> None:
+        out = self.session.data_to_send()
+        if out:
+            try:
+                self.port.write(out)
+            except (OSError, serial.SerialException) as exc:
+                raise LinkError(self.name, f"port failed: {exc}") from None
+
+    def pump(self) -> list[Event]:
+        """Send what is queued (heartbeat when due), read what arrives within the read
+        timeout, return the new events (listeners see them first)."""
+        now = time.monotonic()
+        self.session.tick(now)
+        self._write()
+        data = self._read()
+        if data:
+            for fn in self.raw_listeners:
+                fn(data)
+            self.session.receive_data(data)
+        events = self.session.events()
+        for ev in events:
+            if isinstance(ev, HeartbeatReceived):
+                self.last_heartbeat_s = time.monotonic()
+            for fn in self.listeners:
+                fn(ev)
+        return events
+
+    def run(self, op: Op, timeout_s: float = 30.0,
+            error: type[LinkError] = AgentNotAnsweringError) -> Op:
+        """Drive ``op`` until it finishes or ``timeout_s`` of wall time passed; a failed or
+        timed-out op raises ``error`` (AgentNotAnsweringError) with its reason."""
+        op.start(time.monotonic())
+        deadline = time.monotonic() + timeout_s
+        while not op.finished:
+            for ev in self.pump():
+                op.handle(ev)
+            now = time.monotonic()
+            op.tick(now)
+            if not op.finished and now > deadline:
+                op.error = f"no answer within {timeout_s:g} s"
+        self._write()  # e.g. a final LOG_REQUEST_END
+        if op.error is not None:
+            raise error(self.name, op.error)
+        return op
+
+    def wait(self, seconds: float) -> None:
+        """Keep pumping for ``seconds`` (heartbeats, telemetry)."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.pump()
+
+    # --- connecting
+    def connect(self, timeout_s: float = 5.0, identity_timeout_s: float = 1.5) -> Session:
+        """Wait for the agent's HEARTBEAT, then ask for AUTOPILOT_VERSION (optional)."""
+        deadline = time.monotonic() + timeout_s
+        while self.session.heartbeats == 0:
+            self.pump()
+            if time.monotonic() > deadline:
+                raise self._silence_error(timeout_s)
+        self.session.request_identity()
+        deadline = time.monotonic() + identity_timeout_s
+        asked_again = False
+        while self.session.identity is None and time.monotonic() < deadline:
+            if any(isinstance(e, IdentityReceived) for e in self.pump()):
+                break
+            if not asked_again and time.monotonic() > deadline - identity_timeout_s / 2:
+                self.session.request_identity()
+                asked_again = True
+        return self.session
+
+    def _silence_error(self, timeout_s: float) -> LinkError:
+        st = self.session.stats
+        sample = bytes(self.session.codec.junk_sample)
+        if looks_like_text_dump(sample):
+            return NotMavlinkError(self.name, f"nothing speaks MAVLink here: {LEGACY_HINT}")
+        if st.junk_bytes or st.crc_errors:
+            return NotMavlinkError(self.name, f"{st.junk_bytes + st.bytes_received} bytes "
+                                   "arrived but no MAVLink HEARTBEAT (wrong baud rate, or "
+                                   "not an ADA?)")
+        if st.frames_received:
+            return AgentNotAnsweringError(self.name, "MAVLink frames arrive but none from "
+                                          "ADA (system 1, component 1)")
+        return AgentNotAnsweringError(self.name, f"agent not answering: no HEARTBEAT within "
+                                      f"{timeout_s:g} s")
