@@ -1,14 +1,69 @@
-"""`ada-ground dive`: not built yet."""
+"""`ada-ground dive upload PLAN.toml|start|abort|status --port PORT`."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
 import typer
 
-from ada_ground.cli._stub import register_stub
+from ada_ground.cli._link import BaudOpt, PortOpt, TimeoutOpt, connected
+from ada_ground.station import dive as ops
+from firmware_protocol.mavlink import shortest
+from firmware_protocol.telemetry import SNAPSHOT_KEYS
 
 HELP = "Upload a plan, start, abort and watch a dive"
+group = typer.Typer(help=HELP, no_args_is_help=True)
+
+
+@group.command("upload")
+def upload(plan: Path, port: str = PortOpt, baud: int = BaudOpt,
+           timeout: float = TimeoutOpt) -> None:
+    """Write a plan's setpoints, profile and gains: all of them, or none."""
+    values = ops.plan_parameters(str(plan))
+    with connected(port, baud, timeout) as link:
+        result = ops.upload(link, values)
+    for name, (old, new) in result.changed.items():
+        typer.echo(f"{name} {shortest(old)} -> {shortest(new)}")
+    typer.echo(f"plan {plan}: {len(result.changed)} parameters changed, "
+               f"{result.unchanged} already set; read back equal")
+
+
+@group.command("start")
+def start(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt,
+          wait: Annotated[float, typer.Option(
+              help="seconds to wait until the agent dives")] = 0.0) -> None:
+    """Arm and start the dive."""
+    with connected(port, baud, timeout) as link:
+        ops.start(link, wait_diving_s=wait)
+        state = link.session.state
+    typer.echo(f"dive started (agent {state.name.lower() if state is not None else '?'})")
+
+
+@group.command("abort")
+def abort(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt) -> None:
+    """Surface now."""
+    with connected(port, baud, timeout) as link:
+        ops.abort(link)
+    typer.echo("abort sent: the agent surfaces")
+
+
+@group.command("status")
+def status(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt) -> None:
+    """Dive state, identity and the latest telemetry."""
+    with connected(port, baud, timeout) as link:
+        st = ops.status(link)
+    typer.echo(f"state     {st.state.name.lower() if st.state is not None else '?'}"
+               f"{' (armed)' if st.armed else ''}")
+    if st.identity is not None:
+        typer.echo(f"firmware  {st.identity.version_text}")
+    for key in SNAPSHOT_KEYS:
+        if key in st.telemetry:
+            typer.echo(f"{key:<14}{shortest(st.telemetry[key])}")
+    typer.echo(f"link      {st.stats['frames_received']} frames, "
+               f"{st.stats['crc_errors']} CRC errors, {st.stats['seq_gaps']} gaps")
 
 
 def register(app: typer.Typer) -> None:
     """Add `dive` to the main app."""
-    register_stub(app, "dive", HELP)
+    app.add_typer(group, name="dive", help=HELP)
