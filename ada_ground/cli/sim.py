@@ -1,14 +1,110 @@
-"""`ada-ground sim`: not built yet."""
+"""`ada-ground sim`: run the simulated ADA in batch, sweep gains, rerun the validation.
+
+``sim_app`` is the group; other modules add commands to it (e.g. ``sim serve`` from
+``ada_ground/cli/sim_serve.py``: ``from ada_ground.cli.sim import sim_app`` then
+``@sim_app.command("serve")``, imported before :func:`register` runs).
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
 import typer
 
-from ada_ground.cli._stub import register_stub
+from ada_ground.errors import UsageError
 
 HELP = "Run the simulated ADA: batch dives, sweeps, or serve it on TCP / a pty"
+
+sim_app = typer.Typer(name="sim", help=HELP, no_args_is_help=True, add_completion=False,
+                      pretty_exceptions_enable=False)
+
+PLAN_OPT = typer.Option(..., "--plan", help="plan file (TOML), e.g. plans/hold.toml",
+                        exists=False, dir_okay=False)
+OUT_OPT = typer.Option(..., "--out", help="output folder (one log folder per trial)")
+
+
+def _check_choice(name: str, value: str | None, allowed: tuple[str, ...]) -> str | None:
+    if value is not None and value not in allowed:
+        raise UsageError(f"--{name}: {value!r} is not allowed (allowed: {', '.join(allowed)})")
+    return value
+
+
+PlanOpt = Annotated[Path, typer.Option("--plan", help="plan file (TOML), e.g. plans/hold.toml")]
+OutOpt = Annotated[Path, typer.Option("--out", help="output folder (one log folder per trial)")]
+ControllerOpt = Annotated[str | None, typer.Option("--controller", help="fl | affl")]
+PersOpt = Annotated[str | None, typer.Option("--personality", help="paper | ada-affl-2017")]
+TrialsOpt = Annotated[int | None, typer.Option("--trials", min=1, help="number of dives")]
+SeedOpt = Annotated[int | None, typer.Option("--seed", min=0, help="random seed")]
+
+
+@sim_app.command("run")
+def run(plan: PlanOpt, out: OutOpt, controller: ControllerOpt = None,
+        personality: PersOpt = None, trials: TrialsOpt = None, seed: SeedOpt = None,
+        overwrite: Annotated[bool, typer.Option("--overwrite",
+                                                help="replace existing folders")] = False,
+        ) -> None:
+    """Simulate a plan's dives and write OUT/trial-000, ... (log folders + truth.parquet)."""
+    from rich.progress import Progress
+
+    from ada_ground.sim.batch import simulate_plan, write_trials
+    from ada_ground.sim.plan import load_plan
+
+    _check_choice("controller", controller, ("fl", "affl"))
+    _check_choice("personality", personality, ("paper", "ada-affl-2017"))
+    p = load_plan(plan)
+    with Progress(transient=True) as bar:
+        task = bar.add_task("simulating", total=None)
+        result = simulate_plan(p, personality=personality, controller=controller,
+                               trials=trials, seed=seed)
+        bar.update(task, total=result.n_trials, completed=0, description="writing logs")
+        paths = write_trials(result, out, p, overwrite=overwrite,
+                             progress=lambda i: bar.update(task, completed=i + 1))
+    typer.echo(f"{len(paths)} log folder(s) in {out} ({result.personality}, "
+               f"{result.controller}, {p.name})")
+
+
+@sim_app.command("sweep")
+def sweep(plan: Annotated[list[Path], typer.Option("--plan", help="plan file(s); repeat")],
+          grid: Annotated[list[str], typer.Option(
+              "--grid", help="NAME=v1,v2,... parameter values; repeat")],
+          personality: Annotated[str, typer.Option("--personality")] = "paper",
+          trials: Annotated[int, typer.Option("--trials", min=1)] = 4,
+          seed: Annotated[int, typer.Option("--seed", min=0)] = 1,
+          out: Annotated[Path | None, typer.Option("--out", help="CSV of the table")] = None,
+          ) -> None:
+    """Grid-search gains on the plans' dives; prints the cost table, best first."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from ada_ground.sim.plan import load_plan
+    from ada_ground.sim.sweep import parse_grid, run_sweep
+
+    _check_choice("personality", personality, ("paper", "ada-affl-2017"))
+    plans = [load_plan(p) for p in plan]
+    frame = run_sweep(plans, parse_grid(grid), personality=personality, trials=trials,
+                      seed=seed)
+    if out is not None:
+        frame.to_csv(out, index=False)
+    table = Table(title=f"sweep ({personality}, {trials} trials per point)")
+    for col in frame.columns:
+        table.add_column(str(col))
+    for _, row in frame.head(20).iterrows():
+        table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row))
+    Console().print(table)
+
+
+@sim_app.command("validate")
+def validate(out: Annotated[Path, typer.Option("--out")] = Path("docs/validation.md"),
+             trials: Annotated[int, typer.Option("--trials", min=1)] = 4,
+             seed: Annotated[int, typer.Option("--seed", min=0)] = 1) -> None:
+    """Rerun the paper's three experiments and write the validation report."""
+    from ada_ground.sim.validate import write_report
+
+    write_report(out, trials=trials, seed=seed)
+    typer.echo(f"wrote {out}")
 
 
 def register(app: typer.Typer) -> None:
     """Add `sim` to the main app."""
-    register_stub(app, "sim", HELP)
+    app.add_typer(sim_app, name="sim", help=HELP)

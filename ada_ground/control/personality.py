@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from ada_ground.errors import UsageError
+from firmware_protocol.params import complete
 
 PAPER = 0  # the law as the paper writes it (eqs. 4, 6, 7, 11, 13), float64, EEPROM v2
 AFFL_2017 = 1  # the published sketch's arithmetic (firmware-facts.md), float32, EEPROM v1
@@ -28,6 +31,17 @@ PUBLISHED_BUILD: dict[str, float] = {
     "DIVE_DURATION": 64.0,
     "LOG_RATE": 2.0,
 }
+
+
+def factory_params(name: str, params: Mapping[str, float] | None = None) -> dict[str, float]:
+    """A full snapshot for a fresh agent of personality ``name`` with ``params`` on top.
+
+    paper starts from the table's defaults; ada-affl-2017 from the table overlaid with
+    :data:`PUBLISHED_BUILD` (phi = 0 and a = 0.03, as the sketch is compiled).
+    """
+    base = dict(PUBLISHED_BUILD) if personality_code(name) == AFFL_2017 else {}
+    base.update(dict(params or {}))
+    return complete(base)
 
 
 def personality_code(name: str) -> int:

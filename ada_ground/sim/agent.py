@@ -23,7 +23,7 @@ import numpy as np
 
 from ada_ground.control import gains
 from ada_ground.control.hardware import DT_S, HOME_COUNT
-from ada_ground.control.personality import AFFL_2017, personality_code
+from ada_ground.control.personality import AFFL_2017, factory_params, personality_code
 from ada_ground.control.state import ControllerState
 from ada_ground.errors import AdaGroundError, UsageError
 from ada_ground.sim import firmware as F
@@ -34,7 +34,7 @@ from ada_ground.sim.noise import seed_state
 from ada_ground.sim.plant import RANGES, PlantConfig
 from ada_ground.sim.sensor_fast import noise_pa, read_pressure_pa
 from firmware_protocol import DiveState
-from firmware_protocol.params import StartMode, check_value, complete, log_decimation, spec
+from firmware_protocol.params import StartMode, check_value, log_decimation, spec
 
 WAIT_AFTER_HOMING_LOOPS = 40  # the sketch waits 1 s after homing before taking p0
 
@@ -94,7 +94,7 @@ class SimAgent:
                  seed: int = 0) -> None:
         self._pers = personality_code(personality)
         self.personality = personality
-        self._params = complete(dict(params or {}))
+        self._params = factory_params(personality, params)
         self._cfg = plant_config(plant)
         self._seed = int(seed)
         self._eeprom = L.ERASED_EEPROM
