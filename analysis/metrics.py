@@ -5,7 +5,8 @@ Definitions (docs/analysis.md), all on the tracking error z̃ = z − z_d:
 - settling time: the first time after which |z̃ − z̃_ss| stays within the band
   max(``BAND_FRAC``·|z̃(0) − z̃_ss|, ``BAND_MIN_M``) (10 %, at least 1 cm) — the classic
   definition around the value the response settles to, so a controller with a
-  steady-state offset still "settles"; NaN if it never does;
+  steady-state offset still "settles"; NaN if it never does, or only inside the last
+  20 s (the band is then defined by the very samples that "settle");
 - RMS tracking error and IAE = ∫|z̃| dt over the whole record;
 - overshoot (step-like profiles only): how far z goes past z_d in the direction of the
   initial step [m], and as a fraction of that step.
@@ -57,7 +58,7 @@ def settling_time(t_s: np.ndarray, e_m: np.ndarray, tail_s: float = STEADY_TAIL_
     if outside.size == 0:
         return float(t[0])
     last = outside[-1]
-    if last >= t.size - 1:
+    if last >= t.size - 1 or t[last + 1] > t[-1] - tail_s:
         return math.nan
     return float(t[last + 1])
 

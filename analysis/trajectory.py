@@ -34,13 +34,48 @@ class Desired:
     zdddot_d_m_s3: np.ndarray
 
 
+def _firmware_profile():  # noqa: ANN202 - a numba dispatcher or None
+    """ada_ground.control's profile (the firmware's definition) over an array, if present."""
+    try:
+        from numba import njit
+
+        from ada_ground.control.profiles import desired as scalar
+    except ImportError:
+        return None
+
+    @njit(cache=True)
+    def many(kind: int, t: np.ndarray, depth: float, ampl: float, period: float) -> np.ndarray:
+        out = np.empty((t.size, 4))
+        for i in range(t.size):
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = scalar(kind, t[i], depth, ampl, period)
+        return out
+
+    return many
+
+
+_FIRMWARE_PROFILE = _firmware_profile()
+
+
 def desired(t_s: np.ndarray, params: Mapping[str, float]) -> Desired:
     """The profile of ``PROF_KIND`` (firmware_protocol.params.Profile) at times ``t_s``.
 
-    HOLD and ISOBAR: z_d = PROF_DEPTH; SINE: z_d = PROF_DEPTH + PROF_AMPL·sin(2πt/PROF_PERIOD);
-    STEPS: PROF_DEPTH for the first half of each PROF_PERIOD, PROF_DEPTH + PROF_AMPL after.
-    t = 0 is the start of the dive (where the firmware starts its profile clock).
+    Evaluated by ``ada_ground.control.profiles.desired`` (the firmware's own definition)
+    where it is importable, else by :func:`analytic_desired` (the same formulas).
     """
+    if _FIRMWARE_PROFILE is None:
+        return analytic_desired(t_s, params)
+    t = np.ascontiguousarray(t_s, dtype=float)
+    out = _FIRMWARE_PROFILE(int(params.get("PROF_KIND", Profile.HOLD)), t,
+                            float(params.get("PROF_DEPTH", 0.25)),
+                            float(params.get("PROF_AMPL", 0.2)),
+                            float(params.get("PROF_PERIOD", 30.0)))
+    return Desired(t, out[:, 0].copy(), out[:, 1].copy(), out[:, 2].copy(), out[:, 3].copy())
+
+
+def analytic_desired(t_s: np.ndarray, params: Mapping[str, float]) -> Desired:
+    """The profiles written out: HOLD and ISOBAR z_d = PROF_DEPTH; SINE z_d = PROF_DEPTH +
+    PROF_AMPL·sin(2πt/PROF_PERIOD); STEPS PROF_DEPTH for the first half of each
+    PROF_PERIOD, PROF_DEPTH + PROF_AMPL after. t = 0 is the start of the dive."""
     t = np.asarray(t_s, dtype=float)
     kind = int(params.get("PROF_KIND", Profile.HOLD))
     depth = float(params.get("PROF_DEPTH", 0.25))

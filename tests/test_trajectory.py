@@ -71,3 +71,14 @@ def test_check_against_on_board_estimate():
     c = check_against("zdot", t, ours, t[::20], np.sin(t[::20]) + 0.01)
     assert c is not None and c.n == 128
     assert c.rms_diff == pytest.approx(0.01, rel=1e-6) and c.correlation > 0.999
+
+
+@pytest.mark.parametrize("kind", [Profile.HOLD, Profile.SINE, Profile.STEPS, Profile.ISOBAR])
+def test_firmware_profile_matches_the_written_formulas(kind):
+    from analysis.trajectory import analytic_desired
+    p = complete({"PROF_KIND": kind, "PROF_DEPTH": 0.3, "PROF_AMPL": 0.1, "PROF_PERIOD": 20.0})
+    t = np.arange(0, 64, 0.025)
+    a, b = desired(t, p), analytic_desired(t, p)
+    for x, y in [(a.z_d_m, b.z_d_m), (a.zdot_d_m_s, b.zdot_d_m_s),
+                 (a.zddot_d_m_s2, b.zddot_d_m_s2), (a.zdddot_d_m_s3, b.zdddot_d_m_s3)]:
+        np.testing.assert_allclose(x, y, atol=1e-12)
