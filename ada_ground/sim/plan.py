@@ -148,7 +148,8 @@ def parse_plan(doc: Mapping[str, Any], source: str = "plan") -> Plan:
             lo, hi, unit, _ = RANGES[key]
             plant[key] = _number(f"disturbance.{key}", v, lo, hi, source, f" {unit}")
     return Plan(name=name, source=source, description=str(doc.get("description", "")),
-                personality=pers, trials=trials, seed=seed, duration_s=duration, params=params, plant=plant,
+                personality=pers, trials=trials, seed=seed, duration_s=duration, params=params,
+                plant=plant,
                 trim_sd_cm3=trim_sd, raw=dict(doc))
 
 
