@@ -131,10 +131,45 @@ def spectrum_figure(report: Report, fmax_hz: float = 2.0) -> bytes | None:
                      fontsize=9)
         ax.set_ylabel("amplitude [N/s]")
         ax.set_xlim(0, min(fmax_hz, s.fs_hz / 2))
+        ax.set_ylim(0, 1.25 * max(float(s.amplitude[keep].max()), 1e-12))
         ax.grid(alpha=0.3)
         ax.legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("frequency f [Hz]")
     return png(fig)
+
+
+def orbit_figure(report: Report) -> bytes | None:
+    """Horizontal vs vertical position from the simulator's truth (paper Figs. 10–11):
+    the last ``ORBIT_S`` seconds, x with its linear drift removed; None without truth."""
+    rs = [r for r in report.results if r.trial.truth is not None and r.waves is not None
+          and "x_m" in r.trial.truth.columns]
+    if not rs:
+        return None
+    groups: dict[str, list[TrialResult]] = {}
+    for r in rs:
+        groups.setdefault(f"{r.trial.experiment} — {r.trial.controller}", []).append(r)
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 4.0), squeeze=False)
+    for i, (ax, (g, grp)) in enumerate(zip(axes[0], sorted(groups.items()), strict=True)):
+        for r in grp:
+            tr = r.trial.truth
+            assert tr is not None
+            t = tr["t_s"].to_numpy(float)
+            keep = t >= t[-1] - ORBIT_S
+            x = tr["x_m"].to_numpy(float)[keep]
+            zc = "z_true_m" if "z_true_m" in tr.columns else "z_m"
+            z = tr[zc].to_numpy(float)[keep]
+            x = x - np.polyval(np.polyfit(t[keep], x, 1), t[keep])
+            ax.plot(x, z, color=color(r.trial.controller, i), lw=0.8, alpha=0.8)
+        ax.set_title(g)
+        ax.set_xlabel("horizontal x − drift [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.invert_yaxis()
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("true depth [m] (down)")
+    return png(fig)
+
+
+ORBIT_S = 10.0
 
 
 def energy_figure(report: Report) -> bytes:
@@ -166,6 +201,10 @@ def all_figures(report: Report) -> list[tuple[str, str, bytes]]:
     spec = spectrum_figure(report)
     if spec is not None:
         out.append(("spectrum", "One-sided amplitude spectrum of d̂ (cf. paper Fig. 9)", spec))
+    orbit = orbit_figure(report)
+    if orbit is not None:
+        out.append(("orbit", f"Orbits on waves from the simulator's truth, last {ORBIT_S:g} s "
+                    "(cf. paper Figs. 10–11)", orbit))
     out.append(("energy", "Motor energy of eq. (22), mean ± std per experiment and controller",
                 energy_figure(report)))
     return out

@@ -224,14 +224,23 @@ def _relabel(t: Trial, label: str) -> Trial:
                  t.records_2hz, t.samples_40hz, t.truth, t.notes)
 
 
+def _renamed(t: Trial, name: str) -> Trial:
+    return Trial(name, t.controller, t.experiment, t.source, t.kind, t.personality, t.params,
+                 t.records_2hz, t.samples_40hz, t.truth, t.notes)
+
+
 def _unique_names(trials: list[Trial]) -> list[Trial]:
+    """Names that repeat (``trial-000`` of two runs) get their parent folder's name in front,
+    and a counter if that is not enough."""
+    counts: dict[str, int] = {}
+    for t in trials:
+        counts[t.name] = counts.get(t.name, 0) + 1
+    named = [_renamed(t, f"{Path(t.source).parent.name}-{t.name}") if counts[t.name] > 1 else t
+             for t in trials]
     seen: dict[str, int] = {}
     out = []
-    for t in trials:
+    for t in named:
         n = seen.get(t.name, 0)
         seen[t.name] = n + 1
-        if n:
-            t = Trial(f"{t.name}-{n + 1}", t.controller, t.experiment, t.source, t.kind,
-                      t.personality, t.params, t.records_2hz, t.samples_40hz, t.truth, t.notes)
-        out.append(t)
+        out.append(_renamed(t, f"{t.name}-{n + 1}") if n else t)
     return out

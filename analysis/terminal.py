@@ -7,6 +7,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table as RichTable
 
+from analysis.metrics import mean_std
 from analysis.pipeline import Report
 from analysis.tables import Table, compensation_table, pm
 
@@ -16,15 +17,15 @@ def compact_table(report: Report) -> Table:
     rows = []
     for g, st in report.by_experiment_controller.items():
         exp, ctrl = g.split("/", 1)
-        peaks = sorted({round(f, 3) for r in report.results
-                        if f"{r.trial.experiment}/{r.trial.controller}" == g and r.spectrum
-                        for f in r.spectrum.peak_freqs_hz[:1]})
+        top = mean_std(r.spectrum.peak_freqs_hz[0] for r in report.results
+                       if f"{r.trial.experiment}/{r.trial.controller}" == g and r.spectrum
+                       and r.spectrum.peaks)
         rows.append((exp, ctrl, str(st["rms_error_m"].n), pm(st["rms_error_m"], 100, 2),
                      pm(st["steady_state_error_m"], 100, 2), pm(st["settling_time_s"], 1, 2),
-                     pm(st["energy"], 1, 3), ", ".join(f"{p:g}" for p in peaks) or "–"))
+                     pm(st["energy"], 1, 3), pm(top, 1, 3)))
     return Table("Summary (mean ± std over trials)",
                  ("exp.", "ctrl", "n", "RMS z̃ cm", "steady z̃ cm", "settle s", "E rad²/s",
-                  "d̂ peak Hz"), tuple(rows))
+                  "top d̂ peak Hz"), tuple(rows))
 
 
 def rich_table(t: Table) -> RichTable:
