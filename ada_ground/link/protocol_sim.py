@@ -37,14 +37,14 @@ def parse_url(url: str) -> tuple[SimOptions, float, int]:
     try:
         speed = float(q.get("speed", "1"))
         baud = int(q.get("baud", "115200"))
-        seed = int(q.get("seed", "0"))
+        seed = int(q["seed"]) if "seed" in q else None
     except ValueError as exc:
         raise SerialException(f"sim://: {exc}") from None
     if not speed > 0:
         raise SerialException(f"sim://: speed must be > 0, not {speed!r}")
     if baud < 0:
         raise SerialException(f"sim://: not a valid baud rate: {baud!r}")
-    opts = SimOptions(plan=q.get("plan") or None, personality=q.get("personality", "paper"),
+    opts = SimOptions(plan=q.get("plan") or None, personality=q.get("personality") or None,
                       seed=seed, flash=q.get("flash") or None)
     return opts, speed, baud
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import zlib
 from dataclasses import dataclass
-from typing import Any
 
 from ada_ground.errors import UsageError
 from ada_ground.link.responder import ParamFlash, Responder
@@ -19,8 +18,8 @@ class SimOptions:
     """What a simulated agent is made of; ``flash`` is the parameter file (None: memory)."""
 
     plan: str | None = None
-    personality: str = "paper"
-    seed: int = 0
+    personality: str | None = None  # None: the plan's, else paper
+    seed: int | None = None  # None: the plan's, else 0
     flash: str | None = None
 
 
@@ -28,24 +27,26 @@ def make_responder(opts: SimOptions) -> Responder:
     """A fresh simulated agent behind its responder (UsageError for bad options)."""
     from ada_ground.sim.agent import SimAgent  # the simulator is imported only when used
 
-    if opts.personality not in PERSONALITIES:
-        raise UsageError(f"personality {opts.personality!r} is not one of "
-                         f"{', '.join(PERSONALITIES)}")
-    kwargs: dict[str, Any] = {"personality": opts.personality, "seed": opts.seed}
+    personality, seed = opts.personality, opts.seed
     params: dict[str, float] | None = None
+    plant: dict[str, float] | None = None
     if opts.plan is not None:
         plan = _load_plan(opts.plan)
-        params = dict(getattr(plan, "params", {}) or {})
-        plant = getattr(plan, "plant", None)
-        if plant is not None:
-            kwargs["plant"] = plant
-    agent = SimAgent(params, **kwargs)
-    uid = zlib.crc32(f"{opts.personality}/{opts.seed}".encode())
+        params, plant = dict(plan.params), dict(plan.plant)
+        personality = personality or plan.personality
+        seed = plan.seed if seed is None else seed
+    personality = personality or "paper"
+    seed = 0 if seed is None else seed
+    if personality not in PERSONALITIES:
+        raise UsageError(f"personality {personality!r} is not one of "
+                         f"{', '.join(PERSONALITIES)}")
+    agent = SimAgent(params, personality=personality, plant=plant, seed=seed)
+    uid = zlib.crc32(f"{personality}/{seed}".encode())
     flash = ParamFlash(os.path.expanduser(opts.flash) if opts.flash else None)
-    return Responder(agent, flash=flash, build=BUILD_NAMES[opts.personality], uid=uid)
+    return Responder(agent, flash=flash, build=BUILD_NAMES[personality], uid=uid)
 
 
-def _load_plan(path: str) -> Any:
+def _load_plan(path: str):  # -> ada_ground.sim.plan.Plan
     """The simulator's plan loader (it raises UsageError naming the bad key)."""
     from ada_ground.sim.plan import load_plan
 

@@ -61,11 +61,18 @@ def _rolled_back(link: Link, before: Mapping[str, float], touched: list[str],
     if not touched:
         return DiveUploadError(link.name, f"upload failed, nothing was changed: {reason}")
     failed: list[str] = []
+    try:  # write back only what really changed (a write that never arrived did not)
+        now = fetch_all(link)
+        touched = [n for n in touched if not float32_equal(now[n], before[n])]
+    except LinkError:
+        pass
     for name in touched:
         try:
             set_one(link, name, before[name])
         except LinkError:
             failed.append(name)
+    if not touched:
+        return DiveUploadError(link.name, f"upload failed, nothing was changed: {reason}")
     if not failed:
         try:
             now = fetch_all(link)

@@ -1,0 +1,77 @@
+"""Helpers shared by the ground-station tests: a faulty wire around a real port, a dive."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import serial
+
+from ada_ground.station import dive as dive_ops
+from ada_ground.station.link import Link
+from firmware_protocol.dive import DiveState
+
+FAST = "sim://?speed=40&baud=0&seed=1"
+
+
+class FilterWire(serial.SerialBase):
+    """A byte pipe between the station and a real port that drops outgoing frames
+    ``drop(frame) -> bool`` says to drop (a faulty wire, not a stand-in for our code)."""
+
+    def __init__(self, inner: serial.SerialBase, drop: Callable[[bytes], bool]) -> None:
+        self.inner = inner
+        self.drop = drop
+        self.dropped = 0
+        self._pending = b""
+        super().__init__()
+        self.is_open = True
+        self._port = inner.port
+
+    def open(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self.inner.close()
+        self.is_open = False
+
+    @property
+    def in_waiting(self) -> int:
+        return self.inner.in_waiting
+
+    def read(self, size: int = 1) -> bytes:
+        return self.inner.read(size)
+
+    def write(self, data: bytes) -> int:
+        buf = self._pending + bytes(data)
+        out = bytearray()
+        i = 0
+        while i + 2 <= len(buf) and buf[i] == 0xFD:
+            n = buf[i + 1] + 12
+            if i + n > len(buf):
+                break
+            f = buf[i:i + n]
+            if self.drop(f):
+                self.dropped += 1
+            else:
+                out += f
+            i += n
+        self._pending = buf[i:]
+        self.inner.write(bytes(out))
+        return len(data)
+
+    def _reconfigure_port(self) -> None:
+        pass
+
+
+def agent_of(link: Link):
+    """The SimAgent behind a sim:// port (for comparing with what it holds)."""
+    port = link.port.inner if isinstance(link.port, FilterWire) else link.port
+    return port.runner.responder.agent
+
+
+def dive_and_surface(link: Link, duration_s: float = 6.0, timeout_s: float = 20.0) -> None:
+    """Short dive, wait (wall clock) until the agent reports SURFACED."""
+    from ada_ground.station import params
+
+    params.set_one(link, "DIVE_DURATION", duration_s)
+    dive_ops.start(link)
+    dive_ops.wait_for_state(link, DiveState.SURFACED, timeout_s)
