@@ -138,6 +138,8 @@ def load_meta(data: bytes) -> dict[str, Any]:
         raise DecodeError(META, exc.start, "not UTF-8") from None
     except json.JSONDecodeError as exc:
         raise DecodeError(META, exc.pos, f"not JSON: {exc.msg}") from None
+    except (ValueError, RecursionError) as exc:  # 5000-digit numbers, deep nesting
+        raise DecodeError(META, 0, f"not acceptable JSON: {exc}") from None
     return validate_meta(meta)
 
 

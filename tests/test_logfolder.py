@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ada_ground import logfolder as alf
 from ada_ground.errors import (
@@ -204,3 +206,38 @@ def test_sniff() -> None:
     assert lf.sniff(b"dummy\r\n0.100000, 2.000000\n") == "text"
     with pytest.raises(DecodeError, match="no known log format"):
         lf.sniff(b"\x00\x01" * 10)
+
+
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda kids: st.lists(kids, max_size=4) | st.dictionaries(st.text(max_size=12), kids,
+                                                              max_size=5),
+    max_leaves=10)
+
+
+def _meta_like(extra: dict) -> bytes:
+    meta = _meta()
+    meta.update(extra)
+    return json.dumps(meta).encode()
+
+
+@settings(max_examples=1000, deadline=None)
+@given(st.one_of(
+    st.binary(max_size=300),
+    json_values.map(lambda v: json.dumps(v).encode()),
+    st.dictionaries(st.sampled_from([*lf.REQUIRED_KEYS, "schema", "download"]), json_values,
+                    max_size=4).map(_meta_like),
+    st.sampled_from([b"[" * 5000, b"1" * 5000, b"\xef\xbb\xbf{}"]),
+))
+def test_fuzz_load_meta_raises_only_protocol_errors(data: bytes) -> None:
+    try:
+        lf.load_meta(data)
+    except ProtocolError:
+        pass
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=400).map(lambda b: b"PAR1" + b + b"PAR1") | st.binary(max_size=200))
+def test_fuzz_parquet_bytes_raise_only_decode_error(data: bytes) -> None:
+    with pytest.raises(DecodeError):
+        lf.frame_from_parquet(lf.RECORDS_2HZ, data)
