@@ -111,32 +111,33 @@ def load_params_file(path: str | Path) -> dict[str, float]:
         raise InputError(p, str(exc)) from None
 
 
-def _read_parquet(path: Path) -> pd.DataFrame:
+def load_folder(path: Path, overrides: Mapping[str, float] | None = None) -> Trial:
+    """One log folder: meta.json, every file it lists checked against its SHA-256, the
+    frames from parquet (or, without them, decoded from eeprom.bin / ram.bin)."""
+    meta_path = path / lf.META
     try:
-        return lf.frame_from_parquet(path.name, path.read_bytes())
+        meta_bytes = meta_path.read_bytes()
+        blobs = {name: (path / name).read_bytes() for name in lf.DATA_FILES
+                 if (path / name).is_file()}
+    except OSError as exc:
+        raise InputError(exc.filename or path, f"cannot read: {exc.strerror}") from None
+    try:
+        meta, frames, images = lf.decode_folder(meta_bytes, blobs)
     except ProtocolError as exc:
         raise InputError(path, str(exc)) from None
-
-
-def load_folder(path: Path, overrides: Mapping[str, float] | None = None) -> Trial:
-    """One log folder (meta.json is required; the frames are read from parquet)."""
-    try:
-        meta = lf.load_meta((path / lf.META).read_bytes())
-    except ProtocolError as exc:
-        raise InputError(path / lf.META, str(exc)) from None
-    except OSError as exc:
-        raise InputError(path / lf.META, f"cannot read: {exc.strerror}") from None
+    rec, sam = frames.get(lf.RECORDS_2HZ), frames.get(lf.SAMPLES_40HZ)
+    for name in (lf.EEPROM_BIN, lf.RAM_BIN):
+        if name in images and ((name == lf.EEPROM_BIN and rec is None)
+                               or (name == lf.RAM_BIN and sam is None)):
+            _, r, s_ = _decode_image(path / name, images[name])
+            rec, sam = rec if rec is not None else r, sam if sam is not None else s_
+    if rec is None and sam is None:
+        raise InputError(path, f"log folder has no {lf.RECORDS_2HZ}, {lf.SAMPLES_40HZ} "
+                         "or image")
     params = fp.complete({**meta["params"], **(overrides or {})})
-    frames: dict[str, pd.DataFrame] = {}
-    for name in lf.FRAME_FILES:
-        if (path / name).is_file():
-            frames[name] = _read_parquet(path / name)
-    if lf.RECORDS_2HZ not in frames and lf.SAMPLES_40HZ not in frames:
-        raise InputError(path, f"log folder has neither {lf.RECORDS_2HZ} nor {lf.SAMPLES_40HZ}")
-    ctrl = str(meta["controller"]).upper()
-    return Trial(path.name, ctrl, experiment_of(params, meta.get("plan")), str(path),
-                 "logfolder", meta["personality"], params, frames.get(lf.RECORDS_2HZ),
-                 frames.get(lf.SAMPLES_40HZ), frames.get(lf.TRUTH))
+    return Trial(path.name, str(meta["controller"]).upper(),
+                 experiment_of(params, meta.get("plan")), str(path), "logfolder",
+                 meta["personality"], params, rec, sam, frames.get(lf.TRUTH))
 
 
 def _decode_image(path: Path, data: bytes) -> tuple[str, pd.DataFrame | None,
