@@ -137,6 +137,9 @@ def write_log_folder(out_dir: str | os.PathLike[str], images: Mapping[str, bytes
         for name in lf.DATA_FILES:  # files of an earlier attempt that meta will not list
             if name not in blobs:
                 (out / name).unlink(missing_ok=True)
+        for name in (*lf.DATA_FILES, lf.META):  # temporaries left by a killed writer
+            for stale in out.glob(f"{name}.tmp-*"):
+                stale.unlink(missing_ok=True)
     except OSError as exc:
         raise LogFolderError(out, f"cannot prepare folder: {exc.strerror or exc}") from None
     for name, data in blobs.items():

@@ -186,6 +186,18 @@ def test_failure_leaves_no_final_name_file(tmp_path: Path, monkeypatch, fail_at:
     assert alf.read_log_folder(tmp_path).images == images
 
 
+def test_leftovers_of_a_killed_writer_are_cleaned(tmp_path: Path) -> None:
+    images, frames = _content()
+    (tmp_path / "eeprom.bin.tmp-99999").write_bytes(b"half")
+    (tmp_path / "meta.json.tmp-4242").write_bytes(b"{")
+    (tmp_path / "state.json.tmp-1").write_bytes(b"not ours")
+    alf.write_log_folder(tmp_path, images, frames, _meta())
+    names = {p.name for p in tmp_path.iterdir()}
+    assert "eeprom.bin.tmp-99999" not in names and "meta.json.tmp-4242" not in names
+    assert "state.json.tmp-1" in names
+    assert alf.read_log_folder(tmp_path).images == images
+
+
 def test_crash_mid_write_leaves_only_temporaries(tmp_path: Path, monkeypatch) -> None:
     images, frames = _content()
 
