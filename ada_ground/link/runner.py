@@ -148,14 +148,7 @@ class AgentRunner:
                 self._up.spend(len(up))
                 self.bytes_up += len(up)
                 r.receive_data(up)
-            # agent loops due by now
-            due = int((now - t0) * self.speed / dt) - steps
-            for _ in range(min(due, MAX_STEPS_PER_TICK)):
-                r.step()
-            steps += max(0, due) if due <= MAX_STEPS_PER_TICK else MAX_STEPS_PER_TICK
-            if due > MAX_STEPS_PER_TICK:  # fall behind instead of spiralling
-                t0 += (due - MAX_STEPS_PER_TICK) * dt / self.speed
-            # agent -> host
+            # agent -> host (before stepping: the first step may compile the kernels)
             budget = self._down.refill(time.monotonic())
             down = r.data_to_send(budget)
             if down:
@@ -164,6 +157,13 @@ class AgentRunner:
                 with self._lock:
                     self._to_host += down
                     self._lock.notify_all()
+            # agent loops due by now
+            due = int((now - t0) * self.speed / dt) - steps
+            for _ in range(min(due, MAX_STEPS_PER_TICK)):
+                r.step()
+            steps += max(0, due) if due <= MAX_STEPS_PER_TICK else MAX_STEPS_PER_TICK
+            if due > MAX_STEPS_PER_TICK:  # fall behind instead of spiralling
+                t0 += (due - MAX_STEPS_PER_TICK) * dt / self.speed
             time.sleep(TICK_S)
 
 
