@@ -91,7 +91,7 @@ def sweep(plan: Annotated[list[Path], typer.Option("--plan", help="plan file(s);
         table.add_column(str(col))
     for _, row in frame.head(20).iterrows():
         table.add_row(*(f"{v:.4g}" if isinstance(v, float) else str(v) for v in row))
-    Console().print(table)
+    Console(width=max(120, 14 * len(frame.columns))).print(table)
 
 
 @sim_app.command("validate")

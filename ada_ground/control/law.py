@@ -4,8 +4,9 @@ Two arithmetic flavours over one state layout (``cs``, float64 or float32):
 
 * :func:`law_paper` — eq. 4 as printed, float64, normalised memberships, projection.
   The command is the membrane volume u converted to a gear angle in degrees.
-* :func:`law_2017` — the published sketch (shared/firmware-facts.md), float32:
-  un-normalised memberships, ``D <- D - dt phi_s s Psi`` without projection, internal
+* :func:`law_2017` — the published sketch (shared/firmware-facts.md), float32: its
+  observer update order (z' 25 % and z'' 44 % low, see observer.py), un-normalised
+  memberships, ``D <- D - dt phi_s s Psi`` without projection, internal
   d_hat = -d_hat_paper / m, and the commanded-angle units quirk (a fraction of the
   stroke used as degrees). phi_s = CTRL_PHI / MODEL_MASS so that CTRL_PHI means the
   same adaptation rate (paper convention) in both personalities.
@@ -22,7 +23,7 @@ from ada_ground.control import gains as P
 from ada_ground.control.adaptive import adapt_projected
 from ada_ground.control.fuzzy import N_2017, memberships_2017, memberships_paper
 from ada_ground.control.hardware import ALPHA_MAX_DEG, G_M_S2, V_STROKE_M3
-from ada_ground.control.observer import smo_stage
+from ada_ground.control.observer import smo_stage, smo_stage_2017
 
 # controller state layout (cs)
 X1 = 0  # observer on z: x1 ~ z
@@ -85,8 +86,8 @@ def law_2017(cs: np.ndarray, p: np.ndarray, z_m, zd, zd1, zd2, zd3, gamma_deg,  
     """One loop of the published sketch in float32 (cs, p, psi float32); returns alpha (f32)."""
     f = np.float32
     dt = f(0.025)
-    x1, x2 = smo_stage(cs[X1], cs[X2], z_m, p[P.OBS_RHO], p[P.OBS_TAU], dt, f(1.0))
-    y1, y2 = smo_stage(cs[Y1], cs[Y2], x2, p[P.OBS_RHO], p[P.OBS_TAU], dt, f(1.0))
+    x1, x2 = smo_stage_2017(cs[X1], cs[X2], z_m, p[P.OBS_RHO], p[P.OBS_TAU], dt, f(1.0))
+    y1, y2 = smo_stage_2017(cs[Y1], cs[Y2], x2, p[P.OBS_RHO], p[P.OBS_TAU], dt, f(1.0))
     cs[X1] = x1
     cs[X2] = x2
     cs[Y1] = y1

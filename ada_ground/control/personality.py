@@ -12,8 +12,8 @@ AFFL_2017 = 1  # the published sketch's arithmetic (firmware-facts.md), float32,
 
 NAMES: dict[str, int] = {"paper": PAPER, "ada-affl-2017": AFFL_2017}
 
-# The constants the published sketch was compiled with, as parameter overrides.
-# Table defaults serve the ``paper`` personality; pass these to run the exact published build.
+# The constants the published sketch was compiled with, as parameter overrides:
+# pass these (with ada-affl-2017) to run exactly the published build (phi = 0: plain FL).
 PUBLISHED_BUILD: dict[str, float] = {
     "CTRL_KIND": 1.0,
     "CTRL_LAMBDA": 0.8,
@@ -33,13 +33,19 @@ PUBLISHED_BUILD: dict[str, float] = {
 }
 
 
+# A fresh ada-affl-2017 agent: the table's defaults (which serve ``paper``, from its sweep)
+# with the sketch's actuator constant and fuzzy width, and phi from the ada-affl-2017 sweep
+# (docs/validation.md), so that AFFL adapts; CTRL_PHI = 0 gives the published build.
+FACTORY_2017: dict[str, float] = {"CTRL_ALPHA": 0.03, "CTRL_FUZZ_W": 0.5, "CTRL_PHI": 0.3}
+
+
 def factory_params(name: str, params: Mapping[str, float] | None = None) -> dict[str, float]:
     """A full snapshot for a fresh agent of personality ``name`` with ``params`` on top.
 
     paper starts from the table's defaults; ada-affl-2017 from the table overlaid with
-    :data:`PUBLISHED_BUILD` (phi = 0 and a = 0.03, as the sketch is compiled).
+    :data:`FACTORY_2017` (the sketch's a = 0.03 and Phi = 0.5, swept phi).
     """
-    base = dict(PUBLISHED_BUILD) if personality_code(name) == AFFL_2017 else {}
+    base = dict(FACTORY_2017) if personality_code(name) == AFFL_2017 else {}
     base.update(dict(params or {}))
     return complete(base)
 
