@@ -13,18 +13,25 @@ Parsing (SPEC.md "Log formats"):
    *separator* (no digits, at least seven ``-``, at most 14 characters, so a bit flip
    in it is tolerated), *noise*
    (``dummy`` / ``up, up, up you go``), *data* (``-?D+.DDDDDD, -?D+.DDDDDD``) or *bad*.
-2. Separators cut the lines into segments. A segment between two separators with
-   exactly 2560 lines is a complete block: its line k is sample k. Otherwise lines are
-   aligned from the separator before (forward, sample k) up to the first bad or noise
-   line, and from the separator after (backward, sample 2560 - (n - j)) down to the
-   last one; a merged or split line almost always leaves a bad line where it happened.
-   A two-sided segment of the wrong length without any bad line cannot be aligned and
-   is skipped (``blocks_unaligned``). The segment before the first separator (the block
-   the capture started in, often after the dive's noise) is aligned backward.
-3. Every aligned data line votes for its text at its sample index. A sample is
-   recovered when one text has more than half of its votes; ``lines_voted`` lists the
+2. A bad line stands for k samples when it is about k times as long as its data
+   neighbours (k = 1: a garbled line; k >= 2: lines merged by a lost or flipped LF;
+   a single bit flip never makes an LF out of a dump character); otherwise it is
+   *unsure*.
+3. Separators cut the lines into segments. A segment between two separators whose
+   lines stand for exactly 2560 samples, none unsure, is a complete block. Otherwise
+   lines are aligned from the separator before (forward, sample k) up to the first
+   noise, unsure or merged line, and from the separator after (backward, sample
+   2560 - (n - j)) down to the last one. A two-sided segment of the wrong length
+   without any such line cannot be placed and is skipped (``blocks_unaligned``). The
+   segment before the first separator (the block the capture started in, often after
+   the dive's noise) is aligned backward, the one after the last separator forward.
+4. Every aligned data line votes for its text at its sample index. A sample is
+   recovered when one text has more than half of its votes, or failing that when at
+   least two copies agree and no other text has as many (two independent corruptions
+   rarely produce the same text); ``lines_voted`` lists the
    samples where copies disagreed and the majority decided, ``no_majority`` those
-   where no text won, ``never_seen`` those with no vote.
+   where no text won, ``never_seen`` those with no vote, ``unverified`` those
+   recovered from a single copy.
 """
 
 from __future__ import annotations
@@ -68,6 +75,7 @@ class DumpResult:
     lines_voted: tuple[int, ...]
     no_majority: tuple[int, ...]
     never_seen: tuple[int, ...]
+    unverified: tuple[int, ...] = ()
 
     @property
     def unrecovered(self) -> tuple[int, ...]:
@@ -105,6 +113,44 @@ def _lines(text: str, first_line_complete: bool) -> list[tuple[int, str]]:
     return out
 
 
+def _weights(lines: list[tuple[int, str]]) -> list[tuple[int, bool]]:
+    """(lines it stands for, sure) per line. A bad line as long as its data neighbours is
+    one garbled line; about k times as long, k lines merged by a lost LF; else unsure."""
+    n = len(lines)
+    prev = [0.0] * n
+    nxt = [0.0] * n
+    last = 0.0
+    for i, (k, line) in enumerate(lines):
+        prev[i] = last
+        if k == _DATA:
+            last = float(len(line))
+    last = 0.0
+    for i in range(n - 1, -1, -1):
+        nxt[i] = last
+        if lines[i][0] == _DATA:
+            last = float(len(lines[i][1]))
+    out = []
+    for i, (k, line) in enumerate(lines):
+        if k == _DATA:
+            out.append((1, True))
+            continue
+        if k != _BAD:
+            out.append((1, False))
+            continue
+        near = [x for x in (prev[i], nxt[i]) if x > 0]
+        if not near:
+            out.append((1, False))
+            continue
+        r = len(line) / (sum(near) / len(near))
+        if 0.8 <= r <= 1.25:
+            out.append((1, True))
+        elif r > 1.25 and abs(r - round(r)) <= 0.3:
+            out.append((round(r), True))
+        else:
+            out.append((1, False))
+    return out
+
+
 def parse(text: str | bytes, *, block_lines: int = BLOCK_LINES,
           first_line_complete: bool = False) -> DumpResult:
     """Recover the RAM samples from a capture (str, or bytes read as Latin-1)."""
@@ -120,41 +166,45 @@ def parse(text: str | bytes, *, block_lines: int = BLOCK_LINES,
     if not seps:
         raise DecodeError(FORMAT, len(text), f"no {SEPARATOR!r} separator line: "
                           "cannot align the samples")
+    weights = _weights(lines)
     votes: list[Counter[str]] = [Counter() for _ in range(block_lines)]
     complete = partial = unaligned = 0
     bounds = [-1, *seps, len(lines)]
     for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
         seg = lines[lo + 1:hi]
+        ws = weights[lo + 1:hi]
         n = len(seg)
         has_start, has_end = lo >= 0, hi < len(lines)
-        stops = [j for j, (k, _) in enumerate(seg) if k in (_BAD, _NOISE)]
-        if has_start and has_end and n == block_lines and not any(
-                seg[j][0] == _NOISE for j in stops):
-            for j, (k, line) in enumerate(seg):
+        sure = all(ok for _, ok in ws)
+        if has_start and has_end and sure and sum(w for w, _ in ws) == block_lines:
+            pos = 0  # a whole block: merged lines take the samples they swallowed
+            for (k, line), (w, _) in zip(seg, ws, strict=True):
                 if k == _DATA:
-                    votes[j][line] += 1
+                    votes[pos][line] += 1
+                pos += w
             complete += 1
             continue
+        # otherwise align from each separator up to the first line that may have
+        # changed the count (noise, unsure or merged)
+        stops = [j for j, (w, ok) in enumerate(ws) if not ok or w != 1]
         if has_start and has_end and not stops:
             unaligned += n > 0
             continue
         used = 0
         if has_start:
-            end = min(stops[0] if stops else n, block_lines)
-            for j in range(end):
+            for j in range(min(stops[0] if stops else n, block_lines)):
                 if seg[j][0] == _DATA:
                     votes[j][seg[j][1]] += 1
                     used += 1
         if has_end:
-            first = max(stops[-1] + 1 if stops else 0, n - block_lines)
-            for j in range(first, n):
+            for j in range(max(stops[-1] + 1 if stops else 0, n - block_lines), n):
                 if seg[j][0] == _DATA:
                     votes[block_lines - (n - j)][seg[j][1]] += 1
                     used += 1
         partial += used > 0
     z = np.full(block_lines, np.nan)
     g = np.full(block_lines, np.nan)
-    voted, no_majority, never = [], [], []
+    voted, no_majority, never, single = [], [], [], []
     total_votes = 0
     for i, counter in enumerate(votes):
         total = sum(counter.values())
@@ -162,12 +212,16 @@ def parse(text: str | bytes, *, block_lines: int = BLOCK_LINES,
         if not total:
             never.append(i)
             continue
-        line, top = counter.most_common(1)[0]
-        if 2 * top <= total:
+        ranked = counter.most_common(2)
+        line, top = ranked[0]
+        runner_up = ranked[1][1] if len(ranked) > 1 else 0
+        if 2 * top <= total and not (top >= 2 and top > runner_up):
             no_majority.append(i)
             continue
         if len(counter) > 1:
             voted.append(i)
+        if total == 1:
+            single.append(i)
         zs, gs = line.split(", ")
         z[i], g[i] = float(zs), float(gs)
     if total_votes == 0:
@@ -176,7 +230,7 @@ def parse(text: str | bytes, *, block_lines: int = BLOCK_LINES,
     noise = sum(k == _NOISE for k, _ in lines)
     bad = sum(k == _BAD for k, _ in lines)
     return DumpResult(frame, complete, partial, unaligned, noise, bad, total_votes,
-                      tuple(voted), tuple(no_majority), tuple(never))
+                      tuple(voted), tuple(no_majority), tuple(never), tuple(single))
 
 
 def decode(data: bytes, **kw: object) -> DumpResult:

@@ -47,6 +47,7 @@ def test_capture_starting_mid_block_and_mid_line() -> None:
     r = td.parse(BLOCK[start:] + "1.0000")
     cut = BLOCK[:start].count("\n") + 1  # first whole line of the partial block
     assert r.blocks_complete == 0 and r.never_seen == tuple(range(cut))
+    assert r.unverified == tuple(range(cut, N))
     _expect(r.frame, slice(cut, None))
 
 
@@ -78,7 +79,7 @@ def test_corruption_in_one_of_three_copies_is_outvoted() -> None:
 def test_two_disagreeing_copies_are_reported_not_guessed() -> None:
     bad = _corrupt_line(BLOCK, 42, "1.111111, 1.111111")
     r = td.parse(td.SEPARATOR_LINE + BLOCK + bad)
-    assert r.no_majority == (42,) and r.unrecovered == (42,)
+    assert r.no_majority == (42,) and r.unrecovered == (42,) and r.unverified == ()
     assert np.isnan(r.frame["z_m"].iloc[42])
     _expect(r.frame, slice(43, None))
 
@@ -86,12 +87,25 @@ def test_two_disagreeing_copies_are_reported_not_guessed() -> None:
 def test_merged_line_in_a_block_keeps_alignment_on_both_sides() -> None:
     merged = BLOCK.replace(LINES[100] + "\n", LINES[100], 1)  # lost LF: 2559 lines
     r = td.parse(td.SEPARATOR_LINE + merged + merged)
-    assert r.blocks_complete == 0 and r.blocks_partial == 2
-    assert r.unrecovered == (100, 101)  # the merged line is garbage in both copies
+    assert r.blocks_complete == 2  # the merged line stands for two samples
+    assert r.never_seen == (100, 101)  # ... which it carries in neither copy
     _expect(r.frame, slice(0, 100))
     _expect(r.frame, slice(102, None))
     r = td.parse(td.SEPARATOR_LINE + merged + BLOCK)
     assert r.unrecovered == ()
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_random_bit_flips_in_five_copies(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    capture = bytearray((BLOCK[17_000:] + BLOCK * 5).encode())
+    n = int(1e-4 * 8 * len(capture))  # bit error rate 1e-4: ~40 flips per block
+    for pos, bit in zip(rng.integers(0, len(capture), n), rng.integers(0, 8, n), strict=True):
+        capture[pos] ^= 1 << int(bit)
+    r = td.parse(bytes(capture))
+    assert r.blocks_complete >= 4 and r.unrecovered == ()
+    assert len(r.lines_voted) > 10  # corrupted copies were out-voted
+    _expect(r.frame)
 
 
 def test_corrupted_separator_is_still_a_separator() -> None:
