@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Annotated
@@ -61,11 +62,12 @@ def serve(
     if server.tcp_address is not None:
         host, port = server.tcp_address
         typer.echo(f"tcp: {host}:{port}  (connect with socket://{host}:{port} "
-                   f"or mavproxy.py --master tcp:{host}:{port})", )
+                   f"or mavproxy.py --master tcp:{host}:{port})")
     if server.pty_path is not None:
         typer.echo(f"pty: {server.pty_path}")
     typer.echo(f"simulated ADA ({runner.responder.build}, speed {speed:g}, baud {baud}); "
                "Ctrl-C stops", err=True)
+    sys.stdout.flush()  # the addresses are read by other programs (tests, scripts)
     end = time.monotonic() + duration if duration > 0 else None
     try:
         while end is None or time.monotonic() < end:

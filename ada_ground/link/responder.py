@@ -35,7 +35,7 @@ from firmware_protocol.errors import ProtocolError
 from firmware_protocol.mavlink import Command
 from firmware_protocol.params import PARAMS, validate
 
-MAX_LOG_REQUESTS = 8  # LOG_REQUEST_DATA ranges queued on the agent; more are dropped
+MAX_LOG_REQUESTS = 32  # LOG_REQUEST_DATA ranges queued (MAVProxy asks for up to 20 at once)
 _STEPS_PER_TELEMETRY = round(40.0 / profile.TELEMETRY_RATE_HZ)
 
 
