@@ -23,12 +23,21 @@ def color(controller: str, i: int = 0) -> str:
     return COLORS.get(controller, FALLBACK[i % len(FALLBACK)])
 
 
+MAX_POINTS = 4000  # per plotted curve: more pixels than the figure has, at any data size
+
+
 def png(fig: Figure) -> bytes:
     """The figure as PNG bytes; the figure is closed."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=DPI)
     plt.close(fig)
     return buf.getvalue()
+
+
+def thin(*arrays: np.ndarray) -> list[np.ndarray]:
+    """Every k-th sample so a curve has at most MAX_POINTS points (drawing stays O(1))."""
+    step = max(1, arrays[0].size // MAX_POINTS)
+    return [a[::step] for a in arrays]
 
 
 def _groups(report: Report, experiment: str) -> dict[str, list[TrialResult]]:
@@ -50,11 +59,12 @@ def depth_figure(report: Report, experiment: str) -> bytes:
     """Depth and setpoint over time, all trials, one panel per controller (Figs. 5, 6)."""
     groups = _groups(report, experiment)
     fig, axes = plt.subplots(1, len(groups), figsize=(5.2 * len(groups), 3.6), sharey=True,
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     for i, (ax, (ctrl, rs)) in enumerate(zip(axes[0], groups.items(), strict=True)):
         for r in rs:
-            ax.plot(r.error.t_s, r.error.z_m, color=color(ctrl, i), lw=1.0, alpha=0.8)
-        ax.plot(rs[0].error.t_s, rs[0].error.z_d_m, "k--", lw=1.2, label="setpoint $z_d$")
+            ax.plot(*thin(r.error.t_s, r.error.z_m), color=color(ctrl, i), lw=1.0, alpha=0.8)
+        ax.plot(*thin(rs[0].error.t_s, rs[0].error.z_d_m), "k--", lw=1.2,
+                label="setpoint $z_d$")
         ax.plot([], [], color=color(ctrl, i), label=f"{ctrl}: {len(rs)} trial(s)")
         ax.set_title(f"{experiment} — {ctrl}")
         ax.set_xlabel("time t [s]")
@@ -76,11 +86,11 @@ def phase_figure(report: Report, experiment: str) -> bytes:
     """Phase portraits z̃ vs ż̃ per controller, the origin marked ⊙ (Figs. 7, 8)."""
     groups = _groups(report, experiment)
     fig, axes = plt.subplots(1, len(groups), figsize=(4.8 * len(groups), 4.2), sharex=True,
-                             sharey=True, squeeze=False)
+                             sharey=True, squeeze=False, layout="constrained")
     for i, (ax, (ctrl, rs)) in enumerate(zip(axes[0], groups.items(), strict=True)):
         for r in rs:
             p = r.portrait
-            ax.plot(p.e_m, p.edot_m_s, color=color(ctrl, i), lw=0.7, alpha=0.75)
+            ax.plot(*thin(p.e_m, p.edot_m_s), color=color(ctrl, i), lw=0.7, alpha=0.75)
             ax.plot(p.e_m[0], p.edot_m_s[0], ">", color=color(ctrl, i), ms=5)
         fx = np.mean([r.portrait.fixed_point_m for r in rs])
         ax.plot(fx, 0, "x", color="k", ms=8, label=f"steady mean z̃ = {100 * fx:.1f} cm")
@@ -109,8 +119,8 @@ def spectrum_figure(report: Report, fmax_hz: float = 2.0) -> bytes | None:
             picks.append(rs[0])
     if not picks:
         return None
-    fig, axes = plt.subplots(len(picks), 1, figsize=(8, 2.8 * len(picks)), squeeze=False)
-    fig.subplots_adjust(hspace=0.55)
+    fig, axes = plt.subplots(len(picks), 1, figsize=(8, 2.8 * len(picks)), squeeze=False,
+                             layout="constrained")
     for ax, r in zip(axes[:, 0], picks, strict=True):
         s = r.spectrum
         assert s is not None
@@ -148,7 +158,8 @@ def orbit_figure(report: Report) -> bytes | None:
     groups: dict[str, list[TrialResult]] = {}
     for r in rs:
         groups.setdefault(f"{r.trial.experiment} — {r.trial.controller}", []).append(r)
-    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 4.0), squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 4.0), squeeze=False,
+                             layout="constrained")
     for i, (ax, (g, grp)) in enumerate(zip(axes[0], sorted(groups.items()), strict=True)):
         for r in grp:
             tr = r.trial.truth
@@ -159,7 +170,7 @@ def orbit_figure(report: Report) -> bytes | None:
             zc = "z_true_m" if "z_true_m" in tr.columns else "z_m"
             z = tr[zc].to_numpy(float)[keep]
             x = x - np.polyval(np.polyfit(t[keep], x, 1), t[keep])
-            ax.plot(x, z, color=color(r.trial.controller, i), lw=0.8, alpha=0.8)
+            ax.plot(*thin(x, z), color=color(r.trial.controller, i), lw=0.8, alpha=0.8)
         ax.set_title(g)
         ax.set_xlabel("horizontal x − drift [m]")
         ax.set_aspect("equal", adjustable="datalim")
@@ -174,7 +185,7 @@ ORBIT_S = 10.0
 
 def energy_figure(report: Report) -> bytes:
     """Ē per experiment and controller with the trials' spread."""
-    fig, ax = plt.subplots(figsize=(6, 3.2))
+    fig, ax = plt.subplots(figsize=(6, 3.2), layout="constrained")
     labels, means, stds, cols = [], [], [], []
     for g, st in report.by_experiment_controller.items():
         labels.append(g)

@@ -34,26 +34,24 @@ class Desired:
     zdddot_d_m_s3: np.ndarray
 
 
-def _firmware_profile():  # noqa: ANN202 - a numba dispatcher or None
-    """ada_ground.control's profile (the firmware's definition) over an array, if present."""
-    try:
-        from numba import njit
+try:  # the firmware's own profile, compiled over an array (module level so numba caches it)
+    from numba import njit
 
-        from ada_ground.control.profiles import desired as scalar
-    except ImportError:
-        return None
+    from ada_ground.control.profiles import desired as _scalar_profile
 
     @njit(cache=True)
-    def many(kind: int, t: np.ndarray, depth: float, ampl: float, period: float) -> np.ndarray:
+    def _profile_many(kind: int, t: np.ndarray, depth: float, ampl: float,
+                      period: float) -> np.ndarray:
         out = np.empty((t.size, 4))
         for i in range(t.size):
-            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = scalar(kind, t[i], depth, ampl, period)
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = _scalar_profile(kind, t[i], depth,
+                                                                         ampl, period)
         return out
 
-    return many
+    _FIRMWARE_PROFILE = _profile_many
+except ImportError:  # analysis without ada_ground.control: the same formulas, written out
+    _FIRMWARE_PROFILE = None
 
-
-_FIRMWARE_PROFILE = _firmware_profile()
 
 
 def desired(t_s: np.ndarray, params: Mapping[str, float]) -> Desired:
