@@ -9,8 +9,11 @@ up from the still surface, theta = k x - omega t, amplitude a = H / 2, depth h:
     w_up    =  a omega sinh k(h+z_up) / sinh kh  sin(theta)  vertical velocity
     p_dyn   =  rho g a cosh k(h+z_up) / cosh kh  cos(theta)  dynamic pressure
 
-The kernels return everything in the simulator's frame (z down): w_down = -w_up.
-Above the still surface the fields are held at their z_up = 0 values.
+The accelerations are the material ones, Du/Dt = du/dt + u du/dx + w du/dz, evaluated at
+the agent (the Morison equation's fluid acceleration): a neutrally buoyant body then
+moves exactly as a parcel of this velocity field, Stokes drift included. The kernels
+return everything in the simulator's frame (z down): w_down = -w_up. Above the still
+surface the fields are held at their z_up = 0 values.
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ def isobar_amplitude(height_m: float, period_s: float, depth_m: float, z_m: floa
 def kinematics(a: float, k: float, omega: float, h: float, rho: float, g: float,
                x_m: float, z_m: float, t_s: float
                ) -> tuple[float, float, float, float, float, float]:
-    """(eta, u, w_down, du/dt, dw_down/dt, p_dyn) at (x, z down) and t; all 0 if a = 0."""
+    """(eta, u, w_down, Du/Dt, Dw_down/Dt, p_dyn) at (x, z down) and t; all 0 if a = 0."""
     if a == 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     z_up = -z_m
@@ -73,7 +76,8 @@ def kinematics(a: float, k: float, omega: float, h: float, rho: float, g: float,
     ver = sh / skh
     u = a * omega * hor * c
     w_up = a * omega * ver * s
-    du = a * omega * omega * hor * s
-    dw_up = -a * omega * omega * ver * c
+    awk = a * omega * k
+    du = a * omega * omega * hor * s + u * (-awk * hor * s) + w_up * (awk * ver * c)
+    dw_up = -a * omega * omega * ver * c + u * (awk * ver * c) + w_up * (awk * hor * s)
     p_dyn = rho * g * a * ch / math.cosh(k * h) * c
     return a * c, u, -w_up, du, -dw_up, p_dyn

@@ -1,0 +1,39 @@
+"""`ada-ground sim run` on every shipped plan writes complete, decodable log folders."""
+
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ada_ground.cli.main import app
+from ada_ground.logfolder import read_log_folder
+from firmware_protocol import eeprom_v1, eeprom_v2, ramlog
+
+PLANS = Path(__file__).resolve().parent.parent / "plans"
+
+
+@pytest.mark.parametrize("plan,personality", [("hold", "paper"), ("sine", "ada-affl-2017"),
+                                              ("waves", "paper")])
+def test_sim_run_writes_folders(tmp_path: Path, plan: str, personality: str) -> None:
+    out = tmp_path / plan
+    res = CliRunner().invoke(app, ["sim", "run", "--plan", str(PLANS / f"{plan}.toml"),
+                                   "--trials", "2", "--seed", "5", "--personality",
+                                   personality, "--controller", "fl", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    for i in range(2):
+        folder = read_log_folder(out / f"trial-{i:03d}")
+        assert folder.meta["controller"] == "fl" and folder.meta["seed"] == 5
+        dec = eeprom_v2.decode if personality == "paper" else eeprom_v1.decode
+        assert dec(folder.images["eeprom.bin"]).n_records == 128
+        assert ramlog.decode(folder.images["ram.bin"]).n_records == 2560
+        assert folder.truth is not None and len(folder.truth) == 2560
+
+
+def test_sim_run_bad_option_is_one_line(tmp_path: Path) -> None:
+    from ada_ground.cli._errors import run_guarded
+
+    with pytest.raises(SystemExit) as info:
+        run_guarded(lambda: app(["sim", "run", "--plan", str(PLANS / "hold.toml"),
+                                 "--controller", "pid", "--out", str(tmp_path)],
+                                standalone_mode=False))
+    assert info.value.code == 2
