@@ -13,7 +13,7 @@ import typer
 from ada_ground.errors import UsageError
 from ada_ground.link.runner import AgentRunner
 from ada_ground.link.serve import Server, parse_tcp
-from ada_ground.link.simagent import SimOptions, make_responder
+from ada_ground.link.simagent import SimOptions, make_responder, warm_up
 
 
 def default_flash() -> Path:
@@ -52,8 +52,8 @@ def serve(
     opts = SimOptions(plan=str(plan) if plan else None, personality=personality, seed=seed,
                       flash=flash_path)
     responder = make_responder(opts)
-    make_responder(SimOptions(personality=responder.agent.personality)).agent.step()  # warm-up:
-    runner = AgentRunner(responder, speed=speed, baud=baud)  # compiled before we announce
+    warm_up(responder.agent.personality)  # kernels loaded before the address is announced
+    runner = AgentRunner(responder, speed=speed, baud=baud)
     try:
         server = Server(runner, tcp=address, pty=pty)
     except OSError as exc:

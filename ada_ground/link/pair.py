@@ -42,6 +42,7 @@ class SessionPair:
     def exchange(self) -> list[Event]:
         """Move all queued bytes both ways once; return the new ground events."""
         self.ground.tick(self.now_s)
+        self.agent.tick(self.now_s)
         up = self.ground.data_to_send()
         self.wire_up += len(up)
         up = self._wire("up", up)

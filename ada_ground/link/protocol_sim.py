@@ -17,7 +17,7 @@ import urllib.parse
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
 from ada_ground.link.runner import AgentRunner
-from ada_ground.link.simagent import SimOptions, make_responder
+from ada_ground.link.simagent import SimOptions, make_responder, warm_up
 
 OPTIONS = ("plan", "speed", "seed", "personality", "baud", "flash")
 
@@ -62,7 +62,9 @@ class Serial(SerialBase):
         if self._port is None:
             raise SerialException("Port must be configured before it can be used.")
         opts, speed, baud = parse_url(self._port)
-        self.runner = AgentRunner(make_responder(opts), speed=speed, baud=baud).start()
+        responder = make_responder(opts)
+        warm_up(responder.agent.personality)
+        self.runner = AgentRunner(responder, speed=speed, baud=baud).start()
         self.is_open = True
 
     def close(self) -> None:

@@ -2,8 +2,9 @@
 
 Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
 - ``receive_data(bytes)`` parses and answers at once (answers are queued).
-- ``step()`` runs one 40 Hz loop of the agent; the agent's clock is the loop count,
-  so HEARTBEAT (1 Hz) and telemetry (TELEMETRY_RATE_HZ) follow simulated time.
+- ``step()`` runs one 40 Hz loop of the agent; telemetry (TELEMETRY_RATE_HZ) follows
+  the agent's loop clock. ``tick(now_s)`` queues the 1 Hz HEARTBEAT on the link's
+  clock (wall time behind a paced port, simulated time in SessionPair).
 - ``data_to_send(max_bytes)`` frames what is queued in priority order: replies
   (heartbeats, acks, PARAM_VALUE, LOG_ENTRY), then LOG_DATA of the transfer in
   progress, then telemetry. Telemetry is not queued up: while one set is still
@@ -112,6 +113,7 @@ class Responder:
         self._frames: Iterator[mavlink.MAVLink_log_data_message] | None = None
         self._telemetry: list[mavlink.MAVLink_message] = []
         self._held = b""
+        self._next_heartbeat_s: float | None = None
         self._restore_params()
         self._replies.append(profile.agent_heartbeat(self.agent.state))
 
@@ -126,12 +128,21 @@ class Responder:
         t = self.agent.step()
         self.loops += 1
         self.last_telemetry = t
-        if self.loops % round(profile.HEARTBEAT_PERIOD_S / self.agent.dt_s) == 0:
-            self._replies.append(profile.agent_heartbeat(self.agent.state))
         if self.loops % _STEPS_PER_TELEMETRY == 0 and not self.transferring \
                 and not self._telemetry:  # a set still leaving is finished, not replaced
             self._telemetry = telemetry.encode(t)
         return t
+
+    def tick(self, now_s: float) -> None:
+        """Queue a HEARTBEAT when one is due on the link's clock (wall time behind a
+        paced port, simulated time in SessionPair), so a sped-up agent does not flood
+        the wire with heartbeats."""
+        if self._next_heartbeat_s is None:
+            self._next_heartbeat_s = now_s + profile.HEARTBEAT_PERIOD_S
+        elif now_s >= self._next_heartbeat_s:
+            self._replies.append(profile.agent_heartbeat(self.agent.state))
+            self._next_heartbeat_s = max(self._next_heartbeat_s + profile.HEARTBEAT_PERIOD_S,
+                                         now_s)
 
     @property
     def transferring(self) -> bool:

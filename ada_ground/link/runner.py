@@ -11,35 +11,49 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from typing import Any
 
 from ada_ground.link.responder import Responder
 from firmware_protocol.mavlink import BITS_PER_BYTE
 
 TICK_S = 0.002  # wall-clock granularity of the pump
-BUCKET_BYTES = 256  # burst allowance: about a UART FIFO plus one frame
+LOOKAHEAD_S = 0.01  # the agent hands the UART more bytes when it is this close to idle
+MAX_CHUNK = 300  # bytes handed to the UART at once (any one MAVLink 2 frame fits)
 MAX_STEPS_PER_TICK = 400  # if the host is too slow for ``speed``, agent time lags
 
 
-class _Bucket:
-    """Token bucket: ``rate`` bytes per second, at most ``cap`` saved (rate 0: unlimited)."""
+class _Wire:
+    """One direction of an 8N1 line: bytes come out ``rate`` per second, in order, each
+    byte at the moment its stop bit would arrive (rate 0: at once)."""
 
-    def __init__(self, rate_bytes_s: float, cap: float) -> None:
+    def __init__(self, rate_bytes_s: float) -> None:
         self.rate = rate_bytes_s
-        self.cap = cap
-        self.tokens = cap
-        self._t = time.monotonic()
+        self.free_s = 0.0  # when the line is idle again
+        self._q: deque[list] = deque()  # [start_s, data, delivered]
 
-    def refill(self, now: float) -> int | None:
-        if self.rate <= 0:
-            return None
-        self.tokens = min(self.cap, self.tokens + (now - self._t) * self.rate)
-        self._t = now
-        return max(0, int(self.tokens))
+    def idle_in(self, now: float) -> float:
+        """Seconds until everything put so far has arrived."""
+        return max(0.0, self.free_s - now)
 
-    def spend(self, n: int) -> None:
-        if self.rate > 0:
-            self.tokens -= n
+    def put(self, data: bytes, now: float) -> None:
+        start = max(now, self.free_s)
+        self._q.append([start, data, 0])
+        self.free_s = start + (len(data) / self.rate if self.rate else 0.0)
+
+    def take(self, now: float) -> bytes:
+        out = bytearray()
+        while self._q:
+            item = self._q[0]
+            start, data, done = item
+            n = len(data) if not self.rate else min(len(data), int((now - start) * self.rate))
+            if n > done:
+                out += data[done:n]
+                item[2] = n
+            if n < len(data):
+                break
+            self._q.popleft()
+        return bytes(out)
 
 
 class AgentRunner:
@@ -52,8 +66,8 @@ class AgentRunner:
         self.speed = speed
         self.baud = baud
         rate = baud / BITS_PER_BYTE if baud else 0.0
-        self._down = _Bucket(rate, BUCKET_BYTES)
-        self._up = _Bucket(rate, BUCKET_BYTES)
+        self._down = _Wire(rate)
+        self._up = _Wire(rate)
         self._lock = threading.Condition()
         self._to_host = bytearray()
         self._to_agent = bytearray()
@@ -139,20 +153,28 @@ class AgentRunner:
         while not self._stop.is_set():
             now = time.monotonic()
             # host -> agent
-            budget = self._up.refill(now)
             with self._lock:
-                n = len(self._to_agent) if budget is None else min(budget, len(self._to_agent))
-                up = bytes(self._to_agent[:n])
-                del self._to_agent[:n]
+                written = bytes(self._to_agent)
+                self._to_agent.clear()
+            if written:
+                self._up.put(written, now)
+            up = self._up.take(now)
             if up:
-                self._up.spend(len(up))
                 self.bytes_up += len(up)
                 r.receive_data(up)
             # agent -> host (before stepping: the first step may compile the kernels)
-            budget = self._down.refill(time.monotonic())
-            down = r.data_to_send(budget)
+            r.tick(now)
+            if not self._down.rate:
+                chunk = r.data_to_send()
+                if chunk:
+                    self._down.put(chunk, now)
+            while self._down.rate and self._down.idle_in(now) < LOOKAHEAD_S:
+                chunk = r.data_to_send(MAX_CHUNK)  # the UART buffer is nearly empty
+                if not chunk:
+                    break
+                self._down.put(chunk, now)
+            down = self._down.take(now)
             if down:
-                self._down.spend(len(down))
                 self.bytes_down += len(down)
                 with self._lock:
                     self._to_host += down

@@ -51,3 +51,17 @@ def _load_plan(path: str):  # -> ada_ground.sim.plan.Plan
     from ada_ground.sim.plan import load_plan
 
     return load_plan(path)
+
+
+_WARM: set[str] = set()
+
+
+def warm_up(personality: str) -> None:
+    """Step a throwaway agent once so the compiled kernels are loaded before a link
+    starts (the first loop of a process can take seconds; a real agent never stalls)."""
+    if personality in _WARM:
+        return
+    from ada_ground.sim.agent import SimAgent
+
+    SimAgent(personality=personality).step()
+    _WARM.add(personality)
