@@ -187,3 +187,23 @@ def test_dive_state_rides_in_custom_mode():
         assert profile.dive_state_of(hb) is state
         armed = bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         assert armed == (state in (DiveState.ARMED, DiveState.DIVING, DiveState.SURFACING))
+
+
+def params_markdown() -> str:
+    """The SPEC.md parameter table, generated from firmware_protocol.params."""
+    from firmware_protocol.params import INDEX, allowed
+
+    rows = ["| # | name | type | default | allowed | source | meaning |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    rows += [f"| {INDEX[p.name]} | `{p.name}` | {p.type} | {profile.shortest(p.default)} | "
+             f"{allowed(p)} | {p.source} | {p.doc} |" for p in PARAMS]
+    return "\n".join(rows)
+
+
+def test_spec_parameter_table_matches_params_py():
+    from pathlib import Path
+
+    spec = (Path(__file__).parents[1] / "firmware_protocol" / "SPEC.md").read_text()
+    section = spec.split("## Parameters", 1)[1].split("\n## ", 1)[0]
+    assert params_markdown() in section, \
+        "SPEC.md's parameter table is stale; replace it with:\n" + params_markdown()
