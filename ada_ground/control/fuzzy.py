@@ -21,21 +21,27 @@ DC_2017 = np.array([-2.0, -1.0, -0.25, -0.05, -0.025, 0.0, 0.025, 0.05, 0.25, 1.
 
 @njit(cache=True)
 def memberships_paper(sigma: float, width: float, n: int, psi: np.ndarray) -> None:
-    """Fill psi[:n] (float64) for sigma [m/s^2]; ``width`` is Phi (CTRL_FUZZ_W)."""
+    """Fill psi[:n] (float64) for sigma [m/s^2]; ``width`` is Phi (CTRL_FUZZ_W).
+
+    At most two neighbouring sets fire: w_i = 1 - |sigma - c_i| / step, shoulders outside.
+    """
     step = 4.0 * width / (n - 1)
-    total = 0.0
     for i in range(n):
-        c = -2.0 * width + i * step
-        if (i == 0 and sigma <= c) or (i == n - 1 and sigma >= c):
-            w = 1.0
-        else:
-            w = 1.0 - abs(sigma - c) / step
-            if w < 0.0:
-                w = 0.0
-        psi[i] = w
-        total += w
-    for i in range(n):
-        psi[i] = psi[i] / total
+        psi[i] = 0.0
+    pos = (sigma + 2.0 * width) / step  # 0 at the first centre, n - 1 at the last
+    if pos <= 0.0:
+        psi[0] = 1.0
+        return
+    if pos >= n - 1:
+        psi[n - 1] = 1.0
+        return
+    i = int(pos)
+    frac = pos - i
+    w_lo = 1.0 - frac
+    total = w_lo + frac
+    psi[i] = w_lo / total
+    if i + 1 < n:
+        psi[i + 1] = frac / total
 
 
 @njit(cache=True)

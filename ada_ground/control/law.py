@@ -65,7 +65,7 @@ def law_paper(cs: np.ndarray, p: np.ndarray, z_m: float, zd: float, zd1: float, 
         memberships_paper(sigma, p[P.FUZZ_W], n, psi)
         for i in range(n):
             d_hat += cs[D0 + i] * psi[i]  # eq. 6
-        adapt_projected(cs[D0:D0 + n], psi, n, p[P.PHI], sigma, p[P.DELTA], dt)
+        adapt_projected(cs, psi, n, p[P.PHI], sigma, p[P.DELTA], dt, D0)
     m = p[P.MASS]
     arg = p[P.ALPHA] * p[P.RHO] * G_M_S2
     v = V_STROKE_M3 * gamma_deg / ALPHA_MAX_DEG

@@ -194,8 +194,7 @@ class SimAgent:
 
     # --- the loop -----------------------------------------------------------------------
     def _read_pressure(self) -> float:
-        x = self._x
-        _, _, _, _, pg, _ = PL.forces(self._t_s, x[0], x[1], x[2], x[3], 0.0, self._pv)
+        pg = PL.gauge_pressure_pa(self._t_s, self._x[0], self._x[2], self._pv)
         return read_pressure_pa(self._pv[PL.P_ATM] + pg, self._pv[PL.NOISE_PA], self._rng)
 
     def _mode(self) -> int:

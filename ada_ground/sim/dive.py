@@ -34,8 +34,8 @@ def run_dive(pers: int, p64: np.ndarray, p32: np.ndarray, pv: np.ndarray, rng: n
     psi64 = np.zeros(15)
     psi32 = np.zeros(15, dtype=np.float32)
     out = np.zeros(OUT_SIZE)
-    _, _, _, _, p_gauge, _ = PL.forces(0.0, x[0], 0.0, 0.0, 0.0, 0.0, pv)
-    p0 = read_pressure_pa(pv[PL.P_ATM] + p_gauge, pv[PL.NOISE_PA], rng)
+    p0 = read_pressure_pa(pv[PL.P_ATM] + PL.gauge_pressure_pa(0.0, x[0], 0.0, pv),
+                          pv[PL.NOISE_PA], rng)
     for k in range(n_loops):
         tick(M_DIVING, pers, k, k * DT_S, x, act, cs64, cs32, psi64, psi32, out, p64, p32,
              pv, rng, p0, rec[k])

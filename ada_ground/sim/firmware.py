@@ -50,7 +50,7 @@ R_SIGMA = 12
 R_DHAT = 13  # paper convention [N/s]
 R_ALPHA = 14  # commanded angle [deg]
 R_GAMMA = 15  # firmware's gear angle after this loop's steps [deg] (what it logs)
-R_DW = 16  # true vertical acceleration [m/s^2]
+R_DW = 16  # true vertical acceleration at the loop start, with this loop's volume [m/s^2]
 R_VOL = 17  # membrane volume during the loop [m^3]
 R_STEPS = 18
 REC_SIZE = 19
@@ -73,8 +73,8 @@ def tick(mode: int, pers: int, k_loop: int, t_s: float, x: np.ndarray, act: np.n
          out: np.ndarray, p64: np.ndarray, p32: np.ndarray, pv: np.ndarray,
          rng: np.ndarray, p0_pa: float, rec: np.ndarray) -> None:
     """One 25 ms loop at plant time ``t_s`` (dive loop index ``k_loop`` while diving)."""
-    dw, _, wf, uf, p_gauge, _ = PL.forces(t_s, x[0], x[1], x[2], x[3],
-                                          volume_of_pos(act[POS]), pv)
+    z0, w0, x0, u0 = x[0], x[1], x[2], x[3]  # the state at the start of the loop
+    p_gauge = PL.gauge_pressure_pa(t_s, z0, x0, pv)
     p_pa = read_pressure_pa(pv[PL.P_ATM] + p_gauge, pv[PL.NOISE_PA], rng)
     budget = step_budget(k_loop, p64[P.STEP_RATE], DT_S)
     steps = 0
@@ -90,11 +90,18 @@ def tick(mode: int, pers: int, k_loop: int, t_s: float, x: np.ndarray, act: np.n
     v0 = volume_of_pos(act[POS])
     move(act, steps)
     vol = 0.5 * (v0 + volume_of_pos(act[POS]))  # the steps spread over the period
+    if mode == M_HELD or mode == M_HOMING:
+        dw, wf, uf = 0.0, 0.0, 0.0
+        x[0] = pv[PL.Z0]
+        x[1] = 0.0
+        x[3] = 0.0
+    else:
+        dw, wf, uf = PL.rk4_step(t_s, x, vol, pv, DT_S)
     rec[R_T] = t_s
-    rec[R_Z] = x[0]
-    rec[R_W] = x[1]
-    rec[R_X] = x[2]
-    rec[R_U] = x[3]
+    rec[R_Z] = z0
+    rec[R_W] = w0
+    rec[R_X] = x0
+    rec[R_U] = u0
     rec[R_WF] = wf
     rec[R_UF] = uf
     rec[R_P] = p_pa
@@ -109,9 +116,3 @@ def tick(mode: int, pers: int, k_loop: int, t_s: float, x: np.ndarray, act: np.n
     rec[R_DW] = dw
     rec[R_VOL] = vol
     rec[R_STEPS] = steps
-    if mode == M_HELD or mode == M_HOMING:
-        x[0] = pv[PL.Z0]
-        x[1] = 0.0
-        x[3] = 0.0
-    else:
-        PL.rk4_step(t_s, x, vol, pv, DT_S)

@@ -115,7 +115,7 @@ RANGES: dict[str, tuple[float, float, str, str]] = {
 assert set(RANGES) == {f.name for f in fields(PlantConfig)}
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def submerged_fraction(r: float, depth_below_surface_m: float) -> float:
     """Volume fraction of a sphere of radius r whose centre is that deep (cap formula)."""
     hc = r + depth_below_surface_m
@@ -126,7 +126,7 @@ def submerged_fraction(r: float, depth_below_surface_m: float) -> float:
     return hc * hc * (3.0 * r - hc) / (4.0 * r * r * r)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def forces(t_s: float, z: float, w: float, xh: float, uh: float, u_m3: float, p: np.ndarray
            ) -> tuple[float, float, float, float, float, float]:
     """(w', u_h', water w_f, water u_f, gauge pressure [Pa], buoyancy volume [m^3])."""
@@ -159,12 +159,24 @@ def dynamics(t_s: float, x: np.ndarray, u_m3: float, p: np.ndarray) -> np.ndarra
     return np.array([x[1], dw, x[3], du])
 
 
-@njit(cache=True)
-def rk4_step(t_s: float, x: np.ndarray, u_m3: float, p: np.ndarray, dt: float) -> None:
-    """Advance x in place by dt (classical RK4 on :func:`forces`), then the tank bottom."""
+@njit(cache=True, fastmath=True)
+def gauge_pressure_pa(t_s: float, z: float, xh: float, p: np.ndarray) -> float:
+    """Water pressure above atmospheric at the agent: rho g z + p_dyn (>= 0)."""
+    _, _, _, _, _, pdyn = kinematics(p[WAVE_A], p[WAVE_K], p[WAVE_OMEGA], p[DEPTH], p[RHO_W],
+                                     p[G], xh, z, t_s)
+    pg = p[RHO_W] * p[G] * z + pdyn
+    return pg if pg > 0.0 else 0.0
+
+
+@njit(cache=True, fastmath=True)
+def rk4_step(t_s: float, x: np.ndarray, u_m3: float, p: np.ndarray, dt: float
+             ) -> tuple[float, float, float]:
+    """Advance x in place by dt (classical RK4 on :func:`forces`), then the tank bottom.
+
+    Returns (w', w_f, u_f) at the start of the step, for the records."""
     z, w, xh, uh = x[0], x[1], x[2], x[3]
     h = 0.5 * dt
-    a1, b1, _, _, _, _ = forces(t_s, z, w, xh, uh, u_m3, p)
+    a1, b1, wf, uf, _, _ = forces(t_s, z, w, xh, uh, u_m3, p)
     a2, b2, _, _, _, _ = forces(t_s + h, z + h * w, w + h * a1, xh + h * uh, uh + h * b1,
                                 u_m3, p)
     w2 = w + h * a1
@@ -186,6 +198,7 @@ def rk4_step(t_s: float, x: np.ndarray, u_m3: float, p: np.ndarray, dt: float) -
         x[0] = bottom
         if x[1] > 0.0:
             x[1] = 0.0
+    return a1, wf, uf
 
 
 def terminal_velocity(cfg: PlantConfig, net_volume_m3: float) -> float:

@@ -54,7 +54,7 @@ def isobar_amplitude(height_m: float, period_s: float, depth_m: float, z_m: floa
     return a * math.cosh(k * (depth_m - z_m)) / math.cosh(k * depth_m)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def kinematics(a: float, k: float, omega: float, h: float, rho: float, g: float,
                x_m: float, z_m: float, t_s: float
                ) -> tuple[float, float, float, float, float, float]:
