@@ -78,7 +78,7 @@ def _trial(rec: rr.RecordingStream, r: TrialResult, shade: int) -> None:
     step = max(1, te.e_m.size // MAX_PHASE_POINTS)
     strip = np.column_stack([te.e_m[::step], te.edot_m_s[::step]])
     rec.log(path(r, "phase"), rr.LineStrips2D([strip], colors=[c], labels=[label],
-                                              radii=[0.0004]), static=True)
+                                              show_labels=False, radii=[0.0004]), static=True)
     if r.spectrum is not None:
         s = r.spectrum
         rec.log(path(r, "spectrum"), rr.BarChart(s.amplitude, abscissa=s.freq_hz, color=c,
@@ -91,17 +91,24 @@ def blueprint(report: Report) -> rrb.Blueprint:
     tabs = []
     for exp in sorted({r.trial.experiment for r in report.results}):
         e = f"/{_safe(exp)}"
+        t_end = max(float(r.error.t_s[-1]) for r in report.results if r.trial.experiment == exp)
+        axis = rrb.TimeAxis(view_range=rrb.TimeRange(  # the whole dive, not ±20 s of cursor
+            start=rrb.TimeRangeBoundary.absolute(seconds=0.0),
+            end=rrb.TimeRangeBoundary.absolute(seconds=t_end)))
         ctrls = sorted({r.trial.controller for r in report.results if r.trial.experiment == exp})
         phase = [rrb.Spatial2DView(origin=f"{e}/phase/{_safe(c)}", name=f"phase z̃–ż̃ {c}")
                  for c in ctrls]
         spectra = [rrb.BarChartView(origin=f"{e}/spectrum/{_safe(c)}", name=f"|d̂| spectrum {c}")
                    for c in ctrls]
         tabs.append(rrb.Vertical(
-            rrb.TimeSeriesView(origin=f"{e}/depth", name=f"{exp}: depth and setpoint [m]"),
-            rrb.Horizontal(rrb.TimeSeriesView(origin=f"{e}/error", name="tracking error z̃ [m]"),
-                           rrb.TimeSeriesView(origin=f"{e}/membrane",
+            rrb.TimeSeriesView(origin=f"{e}/depth", name=f"{exp}: depth and setpoint [m]",
+                               axis_x=axis),
+            rrb.Horizontal(rrb.TimeSeriesView(origin=f"{e}/error", name="tracking error z̃ [m]",
+                                              axis_x=axis),
+                           rrb.TimeSeriesView(origin=f"{e}/membrane", axis_x=axis,
                                               name="membrane (gear) angle γ [deg]"),
-                           rrb.TimeSeriesView(origin=f"{e}/dhat", name="d̂ [N/s]")),
+                           rrb.TimeSeriesView(origin=f"{e}/dhat", name="d̂ [N/s]",
+                                              axis_x=axis)),
             rrb.Horizontal(*phase, *spectra),
             row_shares=[3, 2, 3], name=exp))
     tabs.append(rrb.Horizontal(rrb.TextDocumentView(origin="/report/metrics", name="metrics"),
