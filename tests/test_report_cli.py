@@ -114,3 +114,10 @@ def test_bad_input_is_one_line_exit_2(tmp_path, monkeypatch, capsys):
     assert info.value.code == 2
     assert err.startswith("ada-ground: ") and str(bad) in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_serve_binds_loopback_only(tmp_path):
+    from ada_ground.cli.analyse import serve_command
+    cmd = serve_command(tmp_path / "report.rrd", 9090, 9876)
+    assert cmd[cmd.index("--bind") + 1] == "127.0.0.1" and "--web-viewer" in cmd
+    assert "0.0.0.0" not in cmd and cmd[-1].endswith("report.rrd")

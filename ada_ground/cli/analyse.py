@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -67,14 +69,31 @@ def report(
     if open_:
         open_viewer(written.rrd)
     if serve:
-        cmd = serve_command(written.rrd, web_port, grpc_port)
         typer.echo(f"serving http://127.0.0.1:{web_port} (Ctrl-C to stop)")
-        proc = subprocess.Popen(cmd)
-        try:
-            proc.wait()
-        except KeyboardInterrupt:
-            proc.terminate()
-            proc.wait(timeout=10)
+        serve_until_stopped(serve_command(written.rrd, web_port, grpc_port))
+
+
+def serve_until_stopped(cmd: list[str]) -> None:
+    """Run the web viewer in its own process group; on Ctrl-C, SIGTERM or any exit stop the
+    whole group (the ``rerun`` entry script execs a child binary that must go too)."""
+    proc = subprocess.Popen(cmd, start_new_session=True)
+
+    def _stop(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, _stop)
+    try:
+        proc.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        if proc.poll() is None:
+            try:
+                os.killpg(proc.pid, signal.SIGTERM)
+                proc.wait(timeout=10)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                os.killpg(proc.pid, signal.SIGKILL)
 
 
 def register(main: typer.Typer) -> None:
