@@ -143,7 +143,7 @@ def analyse_trial(trial: Trial, diff: Differentiator = DEFAULT_DIFF) -> TrialRes
             k = int(round(1.0 / period / spec.df_hz))
             line = float(spec.amplitude[k]) if k < spec.amplitude.size else math.nan
     waves = None
-    if kind == Profile.ISOBAR or trial.truth is not None or trial.experiment == "waves":
+    if kind == Profile.ISOBAR or trial.experiment == "waves":
         waves = wave_motion(t, z, trial.truth)
     return TrialResult(trial, te, from_tracking(te), bounds, met, energy, dh, spec, line,
                        waves, _on_board_checks(trial, te, dh))
