@@ -10,7 +10,13 @@ interrupted write holds a written prefix followed by 0xFF. :func:`decode` drops 
 trailing records whose 16 bytes are all 0xFF and keeps everything before them. A
 written record can never be all 0xFF at the end of a log: its four values would all be
 -0.0001, and gamma = count * 0.01171875 - 57.5 never truncates to -0.0001. An all-0xFF
-record followed by written data is kept as data (values -0.0001).
+record followed by written data is kept as data (values -0.0001). A write torn over an
+*older* image leaves that image's tail, which v1 (no checksum) cannot detect.
+
+Timing: the sketch counts loops and stores a record on every 20th, so record i holds
+the values of loop 20 i + 19 (t = 0.475 + 0.5 i s; the same loop as RAM sample
+20 i + 19). :func:`to_frame` uses t_s = t0_s + i * period_s with t0_s = 0 unless told
+(pass ``FIRST_RECORD_T_S`` for the sketch's timing).
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ RECORD_SIZE = 16
 N_RECORDS = 128
 SCALE = 10_000  # stored count = trunc(value * SCALE)
 PERIOD_S = 0.5  # every 20th 25 ms loop
+FIRST_RECORD_T_S = 19 * 0.025  # the sketch's first record is loop 19
 FIELDS = ("z_m", "zdot_m_s", "alpha_cmd_deg", "gamma_deg")
 DTYPE = np.dtype(">i4")
 _I32_MIN, _I32_MAX = -(2**31), 2**31 - 1
@@ -126,10 +133,10 @@ def decode(data: bytes) -> V1Log:
     return V1Log(counts)
 
 
-def to_frame(log: V1Log, period_s: float = PERIOD_S) -> pd.DataFrame:
-    """2 Hz frame ``t_s, z_m, zdot_m_s, alpha_cmd_deg, gamma_deg``; t_s = i * period_s
-    from the start of the dive (record i is loop 20 i)."""
+def to_frame(log: V1Log, period_s: float = PERIOD_S, t0_s: float = 0.0) -> pd.DataFrame:
+    """2 Hz frame ``t_s, z_m, zdot_m_s, alpha_cmd_deg, gamma_deg``;
+    t_s = t0_s + i * period_s (see the module doc for the sketch's t0_s = 0.475 s)."""
     v = log.values()
-    cols = {"t_s": np.arange(log.n_records, dtype=np.float64) * period_s}
+    cols = {"t_s": t0_s + np.arange(log.n_records, dtype=np.float64) * period_s}
     cols.update({name: v[:, i] for i, name in enumerate(FIELDS)})
     return pd.DataFrame(cols)

@@ -1,8 +1,9 @@
 """The published firmware's serial text dump: parser with majority voting, and encoder.
 
-After a dive the sketch prints its 2560 RAM samples forever at 9600 baud, one line each
-(``printf("%f, %f\\n", z, gamma)``, LF), then ``----------`` (println, CRLF); during the
-dive it prints ``dummy`` each loop and ``up, up, up you go`` at each surfacing step.
+After a dive the sketch prints its 2560 RAM samples (doubles) forever at 9600 baud,
+one line each (``printf("%f, %f\\n", z, gamma)``, LF), then ``----------`` (println,
+CRLF); during the dive it prints ``dummy`` each loop and ``up, up, up you go`` at each
+surfacing step.
 
 Parsing (SPEC.md "Log formats"):
 
@@ -246,18 +247,15 @@ def to_frame(result: DumpResult) -> pd.DataFrame:
 
 
 def render_block(z_m: npt.ArrayLike, gamma_deg: npt.ArrayLike) -> str:
-    """One dump block as the sketch prints it: float32 values, ``%f, %f`` + LF each,
-    then the CRLF separator."""
+    """One dump block as the sketch prints it: each (double) pair as ``%f, %f`` + LF,
+    then the CRLF separator. Pass float32 values to mimic a float RAM array."""
     z = as_column(FORMAT, "z_m", z_m)
     g = as_column(FORMAT, "gamma_deg", gamma_deg, z.shape[0])
     if not (np.all(np.isfinite(z)) and np.all(np.isfinite(g))):
         raise EncodeError(FORMAT, "values must be finite (the parser reads nan as noise)")
-    with np.errstate(over="ignore"):
-        z32, g32 = z.astype(np.float32), g.astype(np.float32)
-    if not (np.all(np.isfinite(z32)) and np.all(np.isfinite(g32))):
-        raise EncodeError(FORMAT, "values overflow float32")
-    body = "".join(f"{a:.6f}, {b:.6f}\n" for a, b in zip(z32.tolist(), g32.tolist(),
-                                                          strict=True))
+    if z.size and max(np.max(np.abs(z)), np.max(np.abs(g))) >= 1e15:
+        raise EncodeError(FORMAT, "values must be below 1e15 (six decimals stay exact)")
+    body = "".join(f"{a:.6f}, {b:.6f}\n" for a, b in zip(z.tolist(), g.tolist(), strict=True))
     return body + SEPARATOR_LINE
 
 

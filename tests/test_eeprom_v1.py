@@ -36,6 +36,8 @@ def test_golden_records_decode() -> None:
     frame = v1.to_frame(log)
     assert list(frame.columns) == ["t_s", "z_m", "zdot_m_s", "alpha_cmd_deg", "gamma_deg"]
     assert frame["t_s"].tolist() == [0.0, 0.5]
+    late = v1.to_frame(log, t0_s=v1.FIRST_RECORD_T_S)  # the sketch: record i is loop 20 i + 19
+    assert late["t_s"].tolist() == pytest.approx([0.475, 0.975])
     assert frame["z_m"].tolist() == [0.25, 1.2345]
     assert frame["gamma_deg"].tolist() == [-57.5, -0.0117]
 

@@ -29,6 +29,22 @@ def test_layout_by_hand() -> None:
     assert struct.unpack("<I", image[28:32])[0] == crc
 
 
+def test_float64_layout_by_hand() -> None:
+    log = ramlog.from_values([0.25], [-57.5], layout=2)
+    image = ramlog.encode(log)
+    assert len(image) == 32 + 16 and image[5] == 2
+    # float64 LE: 0.25 = 0x3FD0000000000000, -57.5 = 0xC04CC00000000000
+    assert image[32:] == bytes.fromhex("000000000000d03f" "0000000000c04cc0")
+    z = np.array([0.1234567891234, 0.3])  # not representable in float32
+    back = ramlog.decode(ramlog.encode(ramlog.from_values(z, z, layout=2)))
+    assert back.layout == 2 and back.samples.dtype == np.float64
+    assert ramlog.to_frame(back)["z_m"].tolist() == z.tolist()
+    assert len(ramlog.encode(ramlog.from_values(np.zeros(2560), np.zeros(2560), layout=2))
+               ) == 32 + 16 * 2560
+    with pytest.raises(EncodeError, match="layout"):
+        ramlog.from_values([0], [0], layout=3)
+
+
 def test_firmware_size_and_frame() -> None:
     z = np.linspace(0.0, 0.3, ramlog.FIRMWARE_RECORDS)
     log = ramlog.from_values(z, np.zeros_like(z))
@@ -72,10 +88,13 @@ def test_encode_errors() -> None:
         ramlog.from_values([0], [0], period_us=0)
 
 
-@given(hnp.arrays(np.float32, st.tuples(st.integers(0, 300), st.just(2))),
+@given(st.sampled_from([(1, np.float32), (2, np.float64)]).flatmap(
+           lambda lt: st.tuples(st.just(lt[0]), hnp.arrays(
+               lt[1], st.tuples(st.integers(0, 300), st.just(2))))),
        st.integers(1, 2**32 - 1), st.integers(0, 2**32 - 1), st.binary(min_size=8, max_size=8))
-def test_round_trip_bit_exact(samples, period_us, start_ms, phash) -> None:
-    log = ramlog.RamLog(samples, period_us, start_ms, phash)
+def test_round_trip_bit_exact(layout_samples, period_us, start_ms, phash) -> None:
+    layout, samples = layout_samples
+    log = ramlog.RamLog(samples, period_us, start_ms, phash, layout)
     image = ramlog.encode(log)
     assert ramlog.decode(image) == log
     assert ramlog.encode(ramlog.decode(image)) == image

@@ -16,9 +16,8 @@ LINES = BLOCK.split("\n")
 
 
 def _expect(frame, idx=slice(None)) -> None:
-    assert np.allclose(frame["z_m"].to_numpy()[idx], Z.astype(np.float32)[idx], atol=6e-7)
-    assert np.allclose(frame["gamma_deg"].to_numpy()[idx], G.astype(np.float32)[idx],
-                       atol=6e-6)
+    assert np.array_equal(frame["z_m"].to_numpy()[idx], Z[idx])  # six decimals: exact
+    assert np.array_equal(frame["gamma_deg"].to_numpy()[idx], G[idx])
 
 
 def test_render_block_by_hand() -> None:
@@ -134,7 +133,7 @@ def test_unaligned_and_empty_inputs() -> None:
 def test_encoder_errors() -> None:
     with pytest.raises(EncodeError, match="finite"):
         td.render_block([np.nan], [0.0])
-    with pytest.raises(EncodeError, match="overflow"):
+    with pytest.raises(EncodeError, match="below 1e15"):
         td.render_block([1e39], [0.0])
     with pytest.raises(EncodeError, match="repeats"):
         td.encode([0.0], [0.0], repeats=0)
