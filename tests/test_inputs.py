@@ -108,3 +108,14 @@ def test_unreadable_inputs_name_the_path(tmp_path, content):
     assert str(p) in str(info.value)
     with pytest.raises(InputError, match="no such file"):
         load_inputs([tmp_path / "missing"])
+
+
+def test_partial_dump_drops_unrecovered_samples_and_says_so(tmp_path):
+    z, gamma = dive_values()
+    data = textdump.encode(z, gamma)
+    dump = tmp_path / "tail.txt"
+    dump.write_bytes(data[-30_000:])  # only the end of one block was captured
+    (t,) = load_inputs([dump])
+    n = len(t.samples_40hz)
+    assert 100 < n < N and t.samples_40hz["t_s"].iloc[-1] == pytest.approx(T40[-1])
+    assert any(f"{N - n} samples unrecovered" in note for note in t.notes)
