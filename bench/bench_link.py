@@ -16,6 +16,8 @@ import statistics
 import sys
 import time
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from ada_ground.link.ops import LogDownload, LogList, LogTransfer, ParamFetch
 from ada_ground.station import dive, params
 from ada_ground.station.link import Link
@@ -26,6 +28,24 @@ from firmware_protocol.params import defaults
 DOWNLOAD_TARGET = 0.75
 FRAMING_CAP = LOG_DATA_LEN / (LOG_DATA_LEN + 19)  # 10-byte header + 7 + 2-byte CRC
 PARAM_TARGET = 2.0
+
+
+def _framing_cap(link: Link, listing: LogList) -> float:
+    """Payload / wire bytes of exactly these logs' LOG_DATA frames: above 90/109 when
+    MAVLink 2 trims trailing zero bytes (the v2 image ends in zero padding)."""
+    from ada_ground.link.codec import Codec
+
+    logs = link.port.runner.responder.agent.logs()
+    codec = Codec(1, 1)
+    payload = wire = 0
+    for info in listing.result():
+        image = logs[info.log_id]
+        for ofs in range(0, len(image), LOG_DATA_LEN):
+            chunk = image[ofs:ofs + LOG_DATA_LEN]
+            wire += len(codec.pack(mavlink.MAVLink_log_data_message(
+                info.log_id, ofs, len(chunk), list(chunk.ljust(LOG_DATA_LEN, b"\0")))))
+            payload += len(chunk)
+    return payload / wire
 
 
 def bench(baud: int, repeat: int) -> dict[str, float]:
@@ -48,6 +68,7 @@ def bench(baud: int, repeat: int) -> dict[str, float]:
         assert isinstance(listing, LogList)
         dl_ratios = []
         sizes = []
+        cap = _framing_cap(link, listing)
         for _ in range(repeat):
             total, seconds = 0, 0.0
             for info in listing.result():
@@ -59,7 +80,7 @@ def bench(baud: int, repeat: int) -> dict[str, float]:
             sizes.append(total)
             dl_ratios.append(total / seconds / wire_bytes_s)
             link.wait(0.3)
-    return {"download_ratio": statistics.median(dl_ratios),
+    return {"download_ratio": statistics.median(dl_ratios), "data_cap": cap,
             "download_ratio_min": min(dl_ratios), "download_bytes": sizes[0],
             "param_list_ratio": statistics.median(param_ratios),
             "param_list_ratio_max": max(param_ratios), "param_wire_s": wire_s}
@@ -75,7 +96,8 @@ def main() -> int:
     ok_p = r["param_list_ratio"] <= PARAM_TARGET
     print(f"log download   {r['download_bytes']} B: payload / wire limit = "
           f"{r['download_ratio']:.3f} (median of runs; worst {r['download_ratio_min']:.3f}; "
-          f"target >= {DOWNLOAD_TARGET}, framing cap {FRAMING_CAP:.3f})  "
+          f"target >= {DOWNLOAD_TARGET}; framing cap {FRAMING_CAP:.3f}, "
+          f"{r['data_cap']:.3f} for this data)  "
           f"{'ok' if ok_dl else 'MISSED'}")
     print(f"parameter list {len(defaults())} params: time / wire time "
           f"({r['param_wire_s'] * 1000:.1f} ms) = {r['param_list_ratio']:.2f} "

@@ -2,9 +2,11 @@
 
 Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
 - ``receive_data(bytes)`` parses and answers at once (answers are queued).
-- ``step()`` runs one 40 Hz loop of the agent; telemetry (TELEMETRY_RATE_HZ) follows
-  the agent's loop clock. ``tick(now_s)`` queues the 1 Hz HEARTBEAT on the link's
-  clock (wall time behind a paced port, simulated time in SessionPair).
+- ``step()`` runs one 40 Hz loop of the agent. ``tick(now_s)`` queues the 1 Hz
+  HEARTBEAT and the telemetry sets (TELEMETRY_RATE_HZ, the latest loop's values) on
+  the link's clock: wall time behind a port, simulated time in SessionPair. A
+  sped-up simulated agent therefore does not flood the wire. A change of dive state
+  sends a HEARTBEAT at once.
 - ``data_to_send(max_bytes)`` frames what is queued in priority order: replies
   (heartbeats, acks, PARAM_VALUE, LOG_ENTRY), then LOG_DATA of the transfer in
   progress, then telemetry. Telemetry is not queued up: while one set is still
@@ -37,7 +39,7 @@ from firmware_protocol.mavlink import Command
 from firmware_protocol.params import PARAMS, validate
 
 MAX_LOG_REQUESTS = 32  # LOG_REQUEST_DATA ranges queued (MAVProxy asks for up to 20 at once)
-_STEPS_PER_TELEMETRY = round(40.0 / profile.TELEMETRY_RATE_HZ)
+_TELEMETRY_PERIOD_S = 1.0 / profile.TELEMETRY_RATE_HZ
 
 
 class ParamFlash:
@@ -114,6 +116,8 @@ class Responder:
         self._telemetry: list[mavlink.MAVLink_message] = []
         self._held = b""
         self._next_heartbeat_s: float | None = None
+        self._next_telemetry_s = 0.0
+        self._last_state = self.agent.state
         self._restore_params()
         self._replies.append(profile.agent_heartbeat(self.agent.state))
 
@@ -128,9 +132,9 @@ class Responder:
         t = self.agent.step()
         self.loops += 1
         self.last_telemetry = t
-        if self.loops % _STEPS_PER_TELEMETRY == 0 and not self.transferring \
-                and not self._telemetry:  # a set still leaving is finished, not replaced
-            self._telemetry = telemetry.encode(t)
+        if self.agent.state != self._last_state:  # a state change is told at once
+            self._last_state = self.agent.state
+            self._replies.append(profile.agent_heartbeat(self._last_state))
         return t
 
     def tick(self, now_s: float) -> None:
@@ -143,6 +147,10 @@ class Responder:
             self._replies.append(profile.agent_heartbeat(self.agent.state))
             self._next_heartbeat_s = max(self._next_heartbeat_s + profile.HEARTBEAT_PERIOD_S,
                                          now_s)
+        if now_s >= self._next_telemetry_s and self.last_telemetry is not None:
+            self._next_telemetry_s = max(self._next_telemetry_s + _TELEMETRY_PERIOD_S, now_s)
+            if not self.transferring and not self._telemetry:  # a set still leaving is
+                self._telemetry = telemetry.encode(self.last_telemetry)  # not replaced
 
     @property
     def transferring(self) -> bool:

@@ -100,7 +100,8 @@ def _command(link: Link, command: int, *params: float) -> None:
 
 def start(link: Link, *, wait_diving_s: float = 0.0) -> None:
     """Arm (disarming a surfaced agent first) and start the dive. With ``wait_diving_s``,
-    wait (wall clock) for the heartbeat to say DIVING (homing takes a few seconds)."""
+    wait (wall clock) until the heartbeat says the dive began (homing takes a few
+    seconds; a sped-up agent may already have surfaced)."""
     state = link.session.state
     if state in (DiveState.DIVING, DiveState.SURFACING):
         raise AgentBusyError(link.name, f"already {state.name.lower()}")
@@ -111,7 +112,8 @@ def start(link: Link, *, wait_diving_s: float = 0.0) -> None:
         _command(link, Command.ARM_DISARM, 1)
     _command(link, Command.START_DIVE)
     end = time.monotonic() + wait_diving_s
-    while wait_diving_s and link.session.state != DiveState.DIVING:
+    started = (DiveState.DIVING, DiveState.SURFACING, DiveState.SURFACED)
+    while wait_diving_s and link.session.state not in started:
         if time.monotonic() > end:
             raise LinkError(link.name, f"dive did not start within {wait_diving_s:g} s")
         link.pump()
