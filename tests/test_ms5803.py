@@ -110,3 +110,17 @@ def test_bad_counts_and_values() -> None:
         m.compensate(1.5, 8_077_568)
     with pytest.raises(SensorError, match="finite"):
         m.counts(np.nan, 20.0)
+
+
+def test_sketch_compensation() -> None:
+    # at 20.00 degC (dT = 0) the sketch's double arithmetic is the datasheet's, unfloored
+    p, t = m.compensate_sketch(8_560_517, 8_077_568)
+    assert float(p) == pytest.approx(101_327.233, abs=1e-3) and float(t) == 20.0
+    # at 18 degC both apply the same second order; the sketch only lacks the floors
+    d1, d2 = m.counts(101_325.0, 18.0)
+    assert float(m.compensate_sketch(d1, d2)[0]) == pytest.approx(
+        float(m.compensate(d1, d2)[0]), abs=1.0)
+    # below +15 degC the sketch adds the datasheet's below -15 degC term: ~1 % of SENS
+    d1, d2 = m.counts(101_325.0, 12.0)
+    off_by = float(m.compensate_sketch(d1, d2)[0]) - float(m.compensate(d1, d2)[0])
+    assert -2_500.0 < off_by < -1_000.0

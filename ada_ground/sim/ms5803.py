@@ -19,6 +19,9 @@ The inverse (:func:`counts`) solves these equations exactly for real D2 and D1 (
 second-order temperature is a quadratic in dT) aimed at the middle of the output
 step, then rounds to integer counts, so ``compensate(counts(p, t))`` gives p and t
 rounded to 1 Pa and 0.01 degC (one D1 count is about 0.02 Pa).
+
+:func:`compensate_sketch` is the published sketch's own version (double precision, with
+its second-order branch quirks) for a firmware emulation that must match it.
 """
 
 from __future__ import annotations
@@ -133,6 +136,31 @@ def compensate(d1: npt.ArrayLike, d2: npt.ArrayLike, prom: Sequence[int] = PROM_
     _, temp, off, sens = _terms(d2a, c, second_order)
     p = (((d1a * sens) >> 21) - off) >> 15
     return p.astype(np.float64), temp.astype(np.float64) / 100.0
+
+
+def compensate_sketch(d1: npt.ArrayLike, d2: npt.ArrayLike,
+                      prom: Sequence[int] = PROM_DEFAULT) -> tuple[np.ndarray, np.ndarray]:
+    """Counts -> (pressure_pa, temp_c) as the published sketch computes them: the same
+    formulas in double precision (no integer steps) with its second-order branches as
+    written there: second order when T <= 20 degC; the extra cold term
+    2 (100 T + 1500)**2 already below +15 degC (datasheet: -15 degC); above 45 degC
+    SENS2 -= (T - 4500)**2 / 8 with T in degC; T2 (hundredths) subtracted from T in
+    degC. Only P matters to the depth loop; it runs at OSR 256."""
+    c = check_prom(prom)
+    d1a, d2a = np.broadcast_arrays(_counts_array("D1", d1).astype(np.float64),
+                                   _counts_array("D2", d2).astype(np.float64))
+    dt = d2a - c[5] * 2.0**8
+    off = c[2] * 2.0**16 + dt * c[4] / 2.0**7
+    sens = c[1] * 2.0**15 + dt * c[3] / 2.0**8
+    t = (2000.0 + dt * c[6] / 2.0**23) / 100.0
+    warm = t > 20.0
+    d = (100.0 * t - 2000.0) ** 2
+    t2 = np.where(warm, 0.0, dt**2 / 2.0**31)
+    off2 = np.where(warm, 0.0, 3.0 * d)
+    sens2 = np.where(warm, np.where(t > 45.0, -((t - 4500.0) ** 2) / 8.0, 0.0),
+                     7.0 * d / 8.0 + np.where(t < 15.0, 2.0 * (100.0 * t + 1500.0) ** 2, 0.0))
+    p_mbar = ((d1a * (sens - sens2) / 2.0**21 - (off - off2)) / 2.0**15) / 100.0
+    return p_mbar * MBAR_PA, t - t2
 
 
 def counts(pressure_pa: npt.ArrayLike, temp_c: npt.ArrayLike,
