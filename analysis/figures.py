@@ -107,6 +107,27 @@ def phase_figure(report: Report, experiment: str) -> bytes:
     return png(fig)
 
 
+def phase_trials_figure(report: Report, experiment: str, cols: int = 4) -> bytes:
+    """One small phase portrait per trial (same axes), ⊙ at the origin."""
+    rs = [r for g in _groups(report, experiment).values() for r in g]
+    rows = -(-len(rs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 2.7 * rows), sharex=True,
+                             sharey=True, squeeze=False, layout="constrained")
+    for ax in axes.flat[len(rs):]:
+        ax.set_visible(False)
+    for ax, r in zip(axes.flat, rs, strict=False):
+        p = r.portrait
+        ax.plot(*thin(p.e_m, p.edot_m_s), color=color(r.trial.controller), lw=0.7)
+        _origin(ax)
+        ax.set_title(f"{r.trial.controller} {r.trial.name}", fontsize=8)
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("z̃ [m]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("ż̃ [m/s]")
+    return png(fig)
+
+
 def spectrum_figure(report: Report, fmax_hz: float = 2.0) -> bytes | None:
     """One-sided amplitude spectrum of d̂ for one AFFL trial per experiment, peaks labelled
     (Fig. 9); None when no trial has a non-zero d̂."""
@@ -209,6 +230,8 @@ def all_figures(report: Report) -> list[tuple[str, str, bytes]]:
         out.append((f"depth-{exp}", cap, depth_figure(report, exp)))
         out.append((f"phase-{exp}", f"Phase portraits of the tracking error, {exp} "
                     "(cf. paper Figs. 7–8); ⊙ marks the desired state", phase_figure(report, exp)))
+        out.append((f"phase-trials-{exp}", f"Phase portrait of each trial, {exp}",
+                    phase_trials_figure(report, exp)))
     spec = spectrum_figure(report)
     if spec is not None:
         out.append(("spectrum", "One-sided amplitude spectrum of d̂ (cf. paper Fig. 9)", spec))
