@@ -4,3 +4,7 @@ Public entry points: :func:`ada_ground.control.replay.replay` (the law over logg
 :func:`ada_ground.control.loop.control_loop` (one 40 Hz loop, numba), the personalities
 in :mod:`ada_ground.control.personality`.
 """
+
+from ada_ground.control._cache import purge_stale_cache as _purge
+
+_purge()

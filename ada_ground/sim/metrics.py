@@ -8,8 +8,11 @@ All from the batch records (``ada_ground.sim.firmware.R_*``), per trial:
 * steady-state error: mean and RMS of e = z - z_d over the last 20 s;
 * RMS tracking error: RMS of e for t >= 10 s (after the descent from the surface);
 * motor energy (eq. 22): E = integral of (d gamma / dt)^2 dt, gamma in rad;
-* wave orbit: amplitudes of the true vertical / horizontal motion at the wave
-  frequency (least-squares sinusoid over the last 40 s).
+* wave orbit: amplitudes of the true vertical / horizontal motion at the encounter
+  frequency (least-squares sinusoid over the last 40 s, at the frequency within
+  0.9 .. 1.1 omega that fits best: the agent drifts with the Stokes drift, so it meets
+  the crests slightly less often than a fixed point does; a fit at omega itself would
+  smear the phase over 40 s and understate the orbit).
 
 e is the firmware's measured error (z from pressure, as the paper's logs show it);
 the true-depth error is reported next to it.
@@ -53,10 +56,15 @@ def settling_time(t_s: np.ndarray, z_m: np.ndarray, band_m: float, final_m: floa
 
 
 def sinusoid_amplitude(t_s: np.ndarray, y: np.ndarray, omega: float) -> float:
-    """Amplitude of the best fit a cos(wt) + b sin(wt) + c to y."""
-    a = np.column_stack([np.cos(omega * t_s), np.sin(omega * t_s), np.ones_like(t_s)])
+    """Amplitude of the best fit a cos(wt) + b sin(wt) + c + d t to y."""
+    a = np.column_stack([np.cos(omega * t_s), np.sin(omega * t_s), np.ones_like(t_s), t_s])
     coef, *_ = np.linalg.lstsq(a, y, rcond=None)
     return float(math.hypot(coef[0], coef[1]))
+
+
+def encounter_amplitude(t_s: np.ndarray, y: np.ndarray, omega: float) -> float:
+    """Largest :func:`sinusoid_amplitude` over frequencies 0.9 .. 1.1 omega."""
+    return max(sinusoid_amplitude(t_s, y, w) for w in np.linspace(0.9, 1.1, 81) * omega)
 
 
 def dive_metrics(rec: np.ndarray, depth_m: float, wave_period_s: float | None = None
@@ -78,8 +86,8 @@ def dive_metrics(rec: np.ndarray, depth_m: float, wave_period_s: float | None = 
     if wave_period_s:
         w = 2.0 * math.pi / wave_period_s
         tail = t >= t[-1] - 40.0
-        ov = sinusoid_amplitude(t[tail], rec[tail, F.R_Z], w)
-        oh = sinusoid_amplitude(t[tail], rec[tail, F.R_X], w)
+        ov = encounter_amplitude(t[tail], rec[tail, F.R_Z], w)
+        oh = encounter_amplitude(t[tail], rec[tail, F.R_X], w)
     return DiveMetrics(settle, final, float(np.sqrt(np.mean(e[last] ** 2))),
                        float(np.sqrt(np.mean(e[after] ** 2))),
                        float(np.sqrt(np.mean(e_true[after] ** 2))), energy, ov, oh)

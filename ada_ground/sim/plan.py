@@ -12,7 +12,7 @@ Schema (every key optional unless marked; unknown keys are errors)::
     [controller]  kind = "fl" | "affl"
     [gains]    any parameter-table name = value (CTRL_LAMBDA = 0.8, ...)
     [plant]    any PlantConfig field (trim_cm3, drag_coef, ...)
-    [disturbance]  wave_height_m; wave_period_s; trim_sd_cm3 (per-trial trim spread)
+    [disturbance]  wave_height_m; wave_period_s; wave_start_s; trim_sd_cm3 (trim spread)
 
 Every problem is a :class:`PlanError` naming the key (``gains.CTRL_LAMBDA``) and what is
 allowed.
@@ -40,7 +40,7 @@ _TOP = {"name", "description", "personality", "trials", "seed", "duration_s", "p
         "controller", "gains", "plant", "disturbance"}
 _PROFILE = {"kind": None, "depth_m": "PROF_DEPTH", "amplitude_m": "PROF_AMPL",
             "period_s": "PROF_PERIOD"}
-_DISTURBANCE = {"wave_height_m", "wave_period_s", "trim_sd_cm3"}
+_DISTURBANCE = {"wave_height_m", "wave_period_s", "wave_start_s", "trim_sd_cm3"}
 TRIM_SD_MAX = 5.0
 
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from ada_ground.sim.waves import kinematics, wave_number
+from ada_ground.sim.waves import kinematics, ramp, wave_number
 
 # plant vector layout
 MASS = 0
@@ -41,7 +41,8 @@ WAVE_OMEGA = 14
 Z0 = 15
 TEMP_C = 16
 NOISE_PA = 17
-SIZE = 18
+WAVE_T0 = 18
+SIZE = 19
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,6 +63,7 @@ class PlantConfig:
     p_atm_pa: float = 101325.0
     wave_height_m: float = 0.0
     wave_period_s: float = 1.5
+    wave_start_s: float = 0.0
     z0_m: float = 0.0
     temperature_c: float = 20.0
     noise_pa: float | None = None  # None: from SENS_OSR (MS5803 table)
@@ -86,6 +88,7 @@ class PlantConfig:
             k = wave_number(self.wave_period_s, self.water_depth_m, self.g_m_s2)
             v[WAVE_K] = k
             v[WAVE_OMEGA] = 2.0 * math.pi / self.wave_period_s
+        v[WAVE_T0] = self.wave_start_s
         v[Z0] = self.z0_m
         v[TEMP_C] = self.temperature_c
         v[NOISE_PA] = noise_pa if self.noise_pa is None else self.noise_pa
@@ -108,11 +111,19 @@ RANGES: dict[str, tuple[float, float, str, str]] = {
     "p_atm_pa": (90000.0, 110000.0, "Pa", "standard atmosphere"),
     "wave_height_m": (0.0, 1.0, "m", "paper: 0.20 m"),
     "wave_period_s": (0.3, 20.0, "s", "paper: 1.5 s"),
+    "wave_start_s": (0.0, 3600.0, "s", "when the wave train arrives (ramp over 3 periods)"),
     "z0_m": (-0.05, 10.0, "m", "held at the surface before the dive"),
     "temperature_c": (0.0, 40.0, "C", "tank water"),
     "noise_pa": (0.0, 100.0, "Pa", "MS5803 RMS noise by OSR"),
 }
 assert set(RANGES) == {f.name for f in fields(PlantConfig)}
+
+
+@njit(cache=True, fastmath=True)
+def _amplitude(t_s: float, p: np.ndarray) -> float:
+    if p[WAVE_A] == 0.0:
+        return 0.0
+    return p[WAVE_A] * ramp(t_s, p[WAVE_T0], 2.0 * math.pi / p[WAVE_OMEGA])
 
 
 @njit(cache=True, fastmath=True)
@@ -131,8 +142,8 @@ def forces(t_s: float, z: float, w: float, xh: float, uh: float, u_m3: float, p:
            ) -> tuple[float, float, float, float, float, float]:
     """(w', u_h', water w_f, water u_f, gauge pressure [Pa], buoyancy volume [m^3])."""
     rho0 = p[RHO_W]
-    eta, uf, wf, duf, dwf, pdyn = kinematics(p[WAVE_A], p[WAVE_K], p[WAVE_OMEGA], p[DEPTH],
-                                             rho0, p[G], xh, z, t_s)
+    eta, uf, wf, duf, dwf, pdyn = kinematics(_amplitude(t_s, p), p[WAVE_K], p[WAVE_OMEGA],
+                                             p[DEPTH], rho0, p[G], xh, z, t_s)
     p_gauge = rho0 * p[G] * z + pdyn
     if p_gauge < 0.0:
         p_gauge = 0.0
@@ -162,8 +173,8 @@ def dynamics(t_s: float, x: np.ndarray, u_m3: float, p: np.ndarray) -> np.ndarra
 @njit(cache=True, fastmath=True)
 def gauge_pressure_pa(t_s: float, z: float, xh: float, p: np.ndarray) -> float:
     """Water pressure above atmospheric at the agent: rho g z + p_dyn (>= 0)."""
-    _, _, _, _, _, pdyn = kinematics(p[WAVE_A], p[WAVE_K], p[WAVE_OMEGA], p[DEPTH], p[RHO_W],
-                                     p[G], xh, z, t_s)
+    _, _, _, _, _, pdyn = kinematics(_amplitude(t_s, p), p[WAVE_K], p[WAVE_OMEGA], p[DEPTH],
+                                     p[RHO_W], p[G], xh, z, t_s)
     pg = p[RHO_W] * p[G] * z + pdyn
     return pg if pg > 0.0 else 0.0
 

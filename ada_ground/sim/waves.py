@@ -54,6 +54,24 @@ def isobar_amplitude(height_m: float, period_s: float, depth_m: float, z_m: floa
     return a * math.cosh(k * (depth_m - z_m)) / math.cosh(k * depth_m)
 
 
+RAMP_PERIODS = 3.0  # a wave train arriving: amplitude ramps up over three periods
+
+
+@njit(cache=True, fastmath=True)
+def ramp(t_s: float, t0_s: float, period_s: float) -> float:
+    """0 before t0, then sin^2 up to 1 over RAMP_PERIODS periods (the train's front);
+    t0 <= 0: waves everywhere from the start, no ramp."""
+    if t0_s <= 0.0:
+        return 1.0
+    if t_s <= t0_s:
+        return 0.0
+    r = (t_s - t0_s) / (RAMP_PERIODS * period_s)
+    if r >= 1.0:
+        return 1.0
+    s = math.sin(0.5 * math.pi * r)
+    return s * s
+
+
 @njit(cache=True, fastmath=True)
 def kinematics(a: float, k: float, omega: float, h: float, rho: float, g: float,
                x_m: float, z_m: float, t_s: float
