@@ -207,3 +207,19 @@ def test_spec_parameter_table_matches_params_py():
     section = spec.split("## Parameters", 1)[1].split("\n## ", 1)[0]
     assert params_markdown() in section, \
         "SPEC.md's parameter table is stale; replace it with:\n" + params_markdown()
+
+
+def test_signing_is_pymavlinks_and_an_unsigned_frame_is_refused_once_keyed():
+    key = bytes(range(32))
+    tx, rx = Codec(255, 190), Codec(1, 1)
+    tx.setup_signing(key, timestamp_10us=1_000_000)
+    rx.setup_signing(key, sign_outgoing=False, allow_unsigned=lambda msg_id: msg_id == 0)
+    signed = tx.pack(profile.param_set("CTRL_LAMBDA", 1.0))
+    assert signed[2] & 0x01 and len(signed) == signed[1] + 12 + 13  # incompat flag + block
+    (msg,) = rx.feed(signed)
+    assert msg.get_type() == "PARAM_SET"
+    assert rx.feed(signed) == [] and rx.stats().bad_signatures == 1  # a replay
+    unsigned = Codec(255, 190)
+    assert rx.feed(unsigned.pack(profile.param_set("CTRL_LAMBDA", 2.0))) == []
+    assert [m.get_type() for m in rx.feed(unsigned.pack(profile.ground_heartbeat()))] \
+        == ["HEARTBEAT"]

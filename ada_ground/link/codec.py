@@ -7,6 +7,7 @@ and keeps a sample of the junk, so a station can tell a text dump from silence.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -49,6 +50,23 @@ class Codec:
         self._last_seq: dict[tuple[int, int], int] = {}
         self._c = {k: 0 for k in LinkStats.__slots__}
         self.junk_sample = bytearray()
+
+    # --- signing (MAVLink 2; pymavlink signs and checks, we only set it up)
+    def setup_signing(self, secret_key: bytes, *, link_id: int = 0, timestamp_10us: int = 0,
+                      sign_outgoing: bool = True,
+                      allow_unsigned: Callable[[int], bool] | None = None) -> None:
+        """Sign what we send and check what we receive with ``secret_key`` (32 bytes).
+        ``allow_unsigned(msg_id)`` says which unsigned messages are still accepted;
+        ``timestamp_10us`` is the 48-bit signing clock (10 us since 2015-01-01)."""
+        if len(secret_key) != 32:
+            raise ValueError("a MAVLink 2 signing key is 32 bytes")
+        sig = self.mav.signing
+        sig.secret_key = bytes(secret_key)
+        sig.link_id = link_id
+        sig.timestamp = timestamp_10us
+        sig.sign_outgoing = sign_outgoing
+        sig.allow_unsigned_callback = (
+            None if allow_unsigned is None else (lambda _mav, msg_id: allow_unsigned(msg_id)))
 
     # --- sending
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:

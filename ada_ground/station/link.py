@@ -36,14 +36,18 @@ _DUMP_LINE = re.compile(rb"(-?\d+\.\d{6}, -?\d+\.\d{6}|dummy|up, up, up you go|-
 
 
 def open_port(url: str, *, baud: int = DEFAULT_BAUD) -> serial.SerialBase:
-    """Open ``url`` with pyserial; one clear error for a missing, forbidden or busy port."""
+    """Open ``url`` with pyserial (``serial.serial_for_url``); one clear error for a
+    missing, forbidden or busy port. A ``faults=SPEC`` query item puts the port behind
+    the fault-injecting wire of :mod:`ada_ground.link.faults` (for rehearsals)."""
+    from ada_ground.link.faults import open_port as open_with_faults
+
     is_device = "://" not in url
     kwargs: dict[str, Any] = {"baudrate": baud, "timeout": READ_TIMEOUT_S,
                               "write_timeout": 5.0}
     if is_device:
         kwargs["exclusive"] = True  # another ground station on the port is 'busy'
     try:
-        return serial.serial_for_url(url, **kwargs)
+        return open_with_faults(url, **kwargs)
     except ValueError as exc:  # unknown URL scheme, bad baud rate
         raise LinkError(url, str(exc)) from None
     except serial.SerialException as exc:
