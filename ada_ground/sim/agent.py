@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ada_ground.control import gains
-from ada_ground.control.hardware import DT_S, HOME_COUNT
+from ada_ground.control.hardware import DT_S, HOME_COUNT, SURFACE_COUNT
 from ada_ground.control.personality import AFFL_2017, factory_params, personality_code
 from ada_ground.control.state import ControllerState
 from ada_ground.errors import AdaGroundError, UsageError
@@ -97,6 +97,7 @@ class SimAgent:
         self._params = factory_params(personality, params)
         self._cfg = plant_config(plant)
         self._seed = int(seed)
+        self._temp_c = round(self._cfg.temperature_c, 2)
         self._eeprom = L.ERASED_EEPROM
         self._boots = 0
         self.reboot()
@@ -244,25 +245,22 @@ class SimAgent:
                c.psi32, c.out, self._p64, self._p32, self._pv, self._rng, self._p0_pa,
                self._rec)
         rec = self._rec
+        r = rec.tolist()  # Python floats: one conversion instead of twelve
         if mode == F.M_DIVING:
             self._dive_rec.append(rec.copy())
             self._dive_k += 1
-            z_m = rec[F.R_ZM]
+            z_m = r[F.R_ZM]
             if self._dive_k >= self._n_dive:
                 self._end_dive()
         else:
-            z_m = F.depth_from_pressure(self._pers, rec[F.R_P], self._p0_pa, self._p64)
-            if mode == F.M_SURFACING and self._act[COUNT] == 9000:
+            z_m = F.depth_from_pressure(self._pers, r[F.R_P], self._p0_pa, self._p64)
+            if mode == F.M_SURFACING and self._act[COUNT] == SURFACE_COUNT:
                 self._state = DiveState.SURFACED
         self._k += 1
         self._t_s += DT_S
-        tel = Telemetry(
-            t_s=self._t_s, state=self._state, z_m=float(z_m),
-            zdot_m_s=float(rec[F.R_ZDOT]), zddot_m_s2=float(rec[F.R_ZDDOT]),
-            z_d_m=float(rec[F.R_ZD]), sigma_m_s2=float(rec[F.R_SIGMA]),
-            d_hat_n_s=float(rec[F.R_DHAT]), alpha_cmd_deg=float(rec[F.R_ALPHA]),
-            gamma_deg=float(rec[F.R_GAMMA]), pressure_pa=float(rec[F.R_P]),
-            temperature_c=round(self._cfg.temperature_c, 2))
+        tel = Telemetry(self._t_s, self._state, z_m, r[F.R_ZDOT], r[F.R_ZDDOT], r[F.R_ZD],
+                        r[F.R_SIGMA], r[F.R_DHAT], r[F.R_ALPHA], r[F.R_GAMMA], r[F.R_P],
+                        self._temp_c)
         self._last = tel
         return tel
 
