@@ -212,3 +212,21 @@ def test_junk_from_other_systems_is_not_an_event():
     s = Session()
     s.receive_data(Codec(42, 1).pack(profile.agent_heartbeat(DiveState.DIVING)))
     assert s.events() == [] and s.stats.frames_received == 1
+
+
+def test_a_log_claiming_four_gigabytes_is_refused_without_allocating():
+    from ada_ground.link.errors import RemoteProtocolError
+
+    s = Session()
+    listing = ops.LogList(s)
+    listing.start(0.0)
+    agent = Codec(1, 1)
+    s.receive_data(agent.pack(mavlink.MAVLink_log_entry_message(1, 1, 1, 0, 2**32 - 1)))
+    for ev in s.events():
+        listing.handle(ev)
+    assert listing.error is not None and "claims 4294967295 bytes" in listing.error
+    with pytest.raises(RemoteProtocolError, match="at most"):
+        ops.LogTransfer(1, 2**32 - 1)
+    t = ops.LogTransfer(2, ops.MAX_LOG_BYTES)
+    t.slots = {i: bytes(90) for i in range(0, t.n_slots, 2)}
+    assert t.missing_runs(3) == [(1, 1), (3, 1), (5, 1)]

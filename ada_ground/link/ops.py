@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from ada_ground.link.errors import RemoteProtocolError
 from ada_ground.link.events import (
     CommandAcked,
     Event,
@@ -245,6 +246,10 @@ class LogList(Op):
             return
         self.num_logs = event.num_logs
         if event.num_logs > 0 and event.log_id > 0:
+            if event.size_bytes > MAX_LOG_BYTES:
+                self._fail(f"log {event.log_id} claims {event.size_bytes} bytes "
+                           f"(at most {MAX_LOG_BYTES} allowed)")
+                return
             self.entries[event.log_id] = LogInfo(event.log_id, event.size_bytes,
                                                  event.time_utc)
         if len(self.entries) >= event.num_logs:
@@ -265,22 +270,57 @@ class LogList(Op):
         return [self.entries[k] for k in sorted(self.entries)]
 
 
+MAX_LOG_BYTES = 4 * 2**20  # the largest real image (RAM log) is about 1.1 MiB
+
+
 @dataclass
 class LogTransfer:
-    """What is known of one log being downloaded (resumable: slots are 90-byte pieces)."""
+    """What is known of one log being downloaded (resumable: slots are 90-byte pieces).
+    A size above MAX_LOG_BYTES is a RemoteProtocolError: nothing is allocated for it."""
 
     log_id: int
     size_bytes: int
     slots: dict[int, bytes] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.size_bytes <= MAX_LOG_BYTES:
+            raise RemoteProtocolError(f"log {self.log_id} claims {self.size_bytes} bytes "
+                                      f"(at most {MAX_LOG_BYTES} allowed)")
 
     @property
     def n_slots(self) -> int:
         """Number of 90-byte slots in the log."""
         return -(-self.size_bytes // SLOT)
 
-    def missing(self) -> list[int]:
-        """Slot numbers not received yet."""
-        return [i for i in range(self.n_slots) if i not in self.slots]
+    @property
+    def complete(self) -> bool:
+        """Every slot held."""
+        return len(self.slots) >= self.n_slots
+
+    def missing(self, limit: int | None = None) -> list[int]:
+        """Slot numbers not received yet (the first ``limit`` of them)."""
+        out: list[int] = []
+        for i in range(self.n_slots):
+            if i not in self.slots:
+                out.append(i)
+                if limit is not None and len(out) >= limit:
+                    break
+        return out
+
+    def missing_runs(self, max_runs: int) -> list[tuple[int, int]]:
+        """The first ``max_runs`` runs of consecutive missing slots as (first, count)."""
+        runs: list[tuple[int, int]] = []
+        start = None
+        for i in range(self.n_slots + 1):
+            held = i == self.n_slots or i in self.slots
+            if not held and start is None:
+                start = i
+            elif held and start is not None:
+                runs.append((start, i - start))
+                start = None
+                if len(runs) >= max_runs:
+                    break
+        return runs
 
     def received_bytes(self) -> int:
         """Bytes held so far."""
@@ -289,17 +329,6 @@ class LogTransfer:
     def data(self) -> bytes:
         """The whole image (only once nothing is missing)."""
         return b"".join(self.slots[i] for i in range(self.n_slots))
-
-
-def _ranges(slots: list[int]) -> list[tuple[int, int]]:
-    """Runs of consecutive slot numbers as (first, count)."""
-    out: list[tuple[int, int]] = []
-    for s in slots:
-        if out and out[-1][0] + out[-1][1] == s:
-            out[-1] = (out[-1][0], out[-1][1] + 1)
-        else:
-            out.append((s, 1))
-    return out
 
 
 class LogDownload(Op):
@@ -320,13 +349,13 @@ class LogDownload(Op):
 
     def start(self, now_s: float) -> None:
         self._now_s = self._last_rx_s = now_s
-        if not self.t.missing():
+        if self.t.complete:
             self._finish()
             return
         self._request()
 
     def _request(self) -> None:
-        for first, count in _ranges(self.t.missing())[: self.max_ranges]:
+        for first, count in self.t.missing_runs(self.max_ranges):
             ofs = first * SLOT
             n = min(count * SLOT, self.t.size_bytes - ofs)
             self.session.request_log_data(self.t.log_id, ofs, n)
@@ -344,7 +373,7 @@ class LogDownload(Op):
             self.bad_frames += 1  # not on a slot boundary, past the end, or short
             return
         self.t.slots[slot] = event.data
-        if not self.t.missing():
+        if self.t.complete:
             self._finish()
 
     def _finish(self) -> None:
@@ -357,8 +386,8 @@ class LogDownload(Op):
             return
         if self.retries >= self.max_retries:
             self.session.log_request_end()
-            self._fail(f"log {self.t.log_id}: {len(self.t.missing())} of {self.t.n_slots} "
-                       f"slots missing after {self.retries} retries")
+            self._fail(f"log {self.t.log_id}: {self.t.n_slots - len(self.t.slots)} of "
+                       f"{self.t.n_slots} slots missing after {self.retries} retries")
             return
         self.retries += 1
         self._last_rx_s = now_s
