@@ -166,3 +166,17 @@ def test_rerun_sink_streams_the_live_signals_under_the_analysis_paths(tmp_path):
     assert sink.paths["z_m"] == "/live/depth/AFFL/t_1/z_m"
     assert sink.paths["z_d_m"] == "/live/depth/AFFL/t_1/z_d_m"
     assert sink.logged > 50 and (tmp_path / "live.rrd").stat().st_size > 1000
+
+
+def test_sim_serve_binds_loopback_unless_told_otherwise():
+    from ada_ground.link.serve import parse_tcp
+
+    assert parse_tcp("5760") == ("127.0.0.1", 5760)
+    assert parse_tcp(":5760") == ("127.0.0.1", 5760)
+    assert parse_tcp("0.0.0.0:5760") == ("0.0.0.0", 5760)
+    runner = AgentRunner(make_responder(SimOptions()), speed=1, baud=0)
+    server = Server(runner, tcp=parse_tcp("0"))
+    try:
+        assert server.tcp_address[0] == "127.0.0.1"
+    finally:
+        server.stop()

@@ -54,7 +54,7 @@ def connect(
     finally:
         if tlog is not None:
             tlog.close()
-            typer.echo(f"recorded {tlog.frames} frames to {tlog.path}")
+            typer.echo(f"\nrecorded {tlog.frames} frames to {tlog.path}")
 
 
 def _view(link: Link, port: str, duration: float) -> None:

@@ -18,9 +18,9 @@ def download_logs(
     port: Annotated[str, typer.Argument(help="serial port or pyserial URL")],
     out: Annotated[Path, typer.Option("--out", "-o", help="log folder to write")],
     erase: Annotated[bool, typer.Option(
-        help="erase the logs on the agent once all are verified on disk")] = False,
+        "--erase", help="erase the logs on the agent once all are verified on disk")] = False,
     resume: Annotated[bool, typer.Option(
-        help="continue a broken download into the same --out")] = False,
+        "--resume", help="continue a broken download into the same --out")] = False,
     baud: int = BaudOpt, timeout: float = TimeoutOpt,
 ) -> None:
     """List, download, verify and store every log; optionally erase them afterwards."""
