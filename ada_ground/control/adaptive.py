@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def adapt_projected(d: np.ndarray, psi: np.ndarray, n: int, phi: float, sigma: float,
                     delta: float, dt: float, off: int = 0) -> None:
     """One explicit-Euler step of D' = phi sigma Psi (eq. 11), projected (eq. 13).

@@ -19,7 +19,7 @@ DC_2017 = np.array([-2.0, -1.0, -0.25, -0.05, -0.025, 0.0, 0.025, 0.05, 0.25, 1.
                    dtype=np.float32)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def memberships_paper(sigma: float, width: float, n: int, psi: np.ndarray) -> None:
     """Fill psi[:n] (float64) for sigma [m/s^2]; ``width`` is Phi (CTRL_FUZZ_W).
 
@@ -44,7 +44,7 @@ def memberships_paper(sigma: float, width: float, n: int, psi: np.ndarray) -> No
         psi[i + 1] = frac / total
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def memberships_2017(s, width, psi: np.ndarray) -> None:  # noqa: ANN001
     """Fill psi[:7] (float32) with the sketch's un-normalised sets; s, width float32."""
     one = np.float32(1.0)

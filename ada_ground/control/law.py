@@ -43,7 +43,7 @@ O_ALPHA = 5  # commanded gear angle, deg
 OUT_SIZE = 6
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_paper(cs: np.ndarray, p: np.ndarray, z_m: float, zd: float, zd1: float, zd2: float,
               zd3: float, gamma_deg: float, dt: float, psi: np.ndarray,
               out: np.ndarray) -> None:
@@ -80,7 +80,7 @@ def law_paper(cs: np.ndarray, p: np.ndarray, z_m: float, zd: float, zd1: float, 
     out[O_ALPHA] = min(max(alpha, -ALPHA_MAX_DEG), ALPHA_MAX_DEG)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_2017(cs: np.ndarray, p: np.ndarray, z_m, zd, zd1, zd2, zd3, gamma_deg,  # noqa: ANN001
              psi: np.ndarray, out: np.ndarray):  # noqa: ANN201
     """One loop of the published sketch in float32 (cs, p, psi float32); returns alpha (f32)."""

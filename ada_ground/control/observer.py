@@ -19,7 +19,7 @@ from __future__ import annotations
 from numba import njit
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smo_stage(x1, x2, x, rho, tau, dt, one):  # noqa: ANN001, ANN201 (typed by numba)
     """One explicit-Euler observer update; returns (x1, x2)."""
     err = x1 - x
@@ -29,7 +29,7 @@ def smo_stage(x1, x2, x, rho, tau, dt, one):  # noqa: ANN001, ANN201 (typed by n
     return x1, x2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def smo_stage_2017(x1, x2, x, rho, tau, dt, one):  # noqa: ANN001, ANN201
     """The sketch's update order: x2 sees sat(x1_new - x); returns (x1, x2)."""
     err = x1 - x

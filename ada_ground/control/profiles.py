@@ -12,7 +12,7 @@ STEPS = 2
 ISOBAR = 3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def desired(kind: int, t_s: float, depth_m: float, ampl_m: float,
             period_s: float) -> tuple[float, float, float, float]:
     """(z_d, z_d', z_d'', z_d''') at ``t_s`` since the dive start (firmware_protocol.Profile).

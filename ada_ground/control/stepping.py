@@ -16,20 +16,20 @@ from numba import njit
 from ada_ground.control.hardware import ALPHA_MAX_DEG, STEP_DEG
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_budget(k_loop: int, rate_steps_s: float, dt_s: float) -> int:
     """Steps that fit into loop ``k_loop`` at ``rate_steps_s`` (62 or 63 at 2500/s)."""
     return int(math.floor((k_loop + 1) * rate_steps_s * dt_s)
                - math.floor(k_loop * rate_steps_s * dt_s))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gamma_of_count(count: int) -> float:
     """Gear angle [deg] of the firmware's step counter."""
     return count * STEP_DEG - ALPHA_MAX_DEG
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def steps_2017(alpha_deg, gamma_deg, count: int, budget: int) -> int:  # noqa: ANN001
     """Signed steps the published sketch makes this loop (float32 alpha, gamma)."""
     if alpha_deg <= np.float32(-ALPHA_MAX_DEG):
@@ -41,7 +41,7 @@ def steps_2017(alpha_deg, gamma_deg, count: int, budget: int) -> int:  # noqa: A
     return k if alpha_deg > gamma_deg else -k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def steps_paper(alpha_deg: float, gamma_deg: float, count: int, budget: int) -> int:
     """Signed steps towards the target, rounded, at most ``budget``."""
     if alpha_deg <= -ALPHA_MAX_DEG:
@@ -51,7 +51,7 @@ def steps_paper(alpha_deg: float, gamma_deg: float, count: int, budget: int) -> 
     return k if alpha_deg > gamma_deg else -k
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def apply_steps(count: int, steps: int) -> int:
     """The firmware's counter after ``steps``; the end switch holds it at 0."""
     count += steps
