@@ -68,6 +68,14 @@ def test_the_journey_params_plan_dive_watch_download(served, capsys, tmp_path):
     tlog = tmp_path / "live.tlog"
     code, out, _ = cli(capsys, "connect", url, "--duration", "0.5", "--record", str(tlog))
     assert code == 0 and "dive state" in out and tlog.stat().st_size > 100
+    from pymavlink import mavutil  # an independent reader of MAVProxy's tlog format
+
+    reader = mavutil.mavlink_connection(str(tlog))
+    kinds = set()
+    while (msg := reader.recv_match()) is not None:
+        kinds.add(msg.get_type())
+        assert abs(msg._timestamp - time.time()) < 60  # the 8-byte µs time stamps
+    assert {"HEARTBEAT", "VFR_HUD", "NAMED_VALUE_FLOAT"} <= kinds
     with Link.open(url) as link:
         link.connect()
         dive_ops.wait_for_state(link, DiveState.SURFACED, 20.0)

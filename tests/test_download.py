@@ -72,3 +72,26 @@ def test_erase_only_after_the_folder_is_on_disk(tmp_path):
         assert agent_of(link).logs()[1] == b"\xff" * 2048
         with pytest.raises(DownloadError, match="holds no logs"):
             download.download_logs(link, tmp_path / "again")
+
+
+def test_resume_after_a_new_dive_does_not_splice_two_dives(tmp_path):
+    out = tmp_path / "dive"
+
+    class CablePulled(Exception):
+        pass
+
+    def pull(p):
+        if p.log_id == 1 and p.received_bytes >= 900:
+            raise CablePulled
+
+    with Link.open(FAST) as link:
+        link.connect()
+        dive_and_surface(link, duration_s=4.0)
+        first = agent_of(link).logs()
+        with pytest.raises(CablePulled):
+            download.download_logs(link, out, on_progress=pull)
+        dive_and_surface(link, duration_s=4.0)  # the same sizes, other samples
+        second = agent_of(link).logs()
+        assert second[1] != first[1] and len(second[1]) == len(first[1])
+        result = download.download_logs(link, out, resume=True)
+        assert result.images == second

@@ -61,6 +61,7 @@ class PartialState:
 
     def __init__(self, path: Path) -> None:
         self.path = path
+        self.uid: int | None = None  # AUTOPILOT_VERSION.uid of the agent
         self.logs: dict[int, LogTransfer] = {}
 
     @classmethod
@@ -69,12 +70,13 @@ class PartialState:
         st = cls(path)
         try:
             raw = json.loads(path.read_text())
+            st.uid = raw.get("uid")
             for key, entry in raw["logs"].items():
                 t = LogTransfer(int(key), int(entry["size_bytes"]))
                 t.slots = {int(i): bytes.fromhex(h) for i, h in entry["slots"].items()}
                 st.logs[t.log_id] = t
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
-            st.logs = {}
+            st.logs, st.uid = {}, None
         return st
 
     def transfer_for(self, info: LogInfo) -> LogTransfer:
@@ -87,7 +89,7 @@ class PartialState:
 
     def save(self) -> None:
         """Write atomically (temporary file, fsync, rename)."""
-        data = {"logs": {str(k): {"size_bytes": t.size_bytes,
+        data = {"uid": self.uid, "logs": {str(k): {"size_bytes": t.size_bytes,
                                   "slots": {str(i): b.hex() for i, b in t.slots.items()}}
                          for k, t in self.logs.items()}}
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -163,14 +165,27 @@ def download_logs(link: Link, out_dir: str | os.PathLike[str], *, erase: bool = 
     resumed = {i.log_id: state.transfer_for(i).received_bytes() for i in infos}
     images: dict[int, bytes] = {}
     ops_stats: dict[str, int] = {"frames": 0, "bad_frames": 0, "retries": 0}
+    uid = link.session.identity.uid if link.session.identity is not None else None
+    if state.uid is not None and state.uid != uid:  # another agent: start over
+        state.logs = {}
+        resumed = dict.fromkeys(resumed, 0)
+    state.uid = uid
     try:
         for info in infos:
             t = state.transfer_for(info)
-            op = LogDownload(link.session, t)
-            _drive(link, op, t, state, on_progress, timeout_per_log_s)
-            ops_stats["frames"] += op.frames
-            ops_stats["bad_frames"] += op.bad_frames
-            ops_stats["retries"] += op.retries
+            # a resumed log must still be the same image: fetch its first and last slot
+            # again and compare (EEPROM v1 has no CRC to catch a mix of two dives)
+            probes = {i: t.slots.pop(i) for i in {0, t.n_slots - 1} if i in t.slots}
+            for attempt in range(2):
+                op = LogDownload(link.session, t)
+                _drive(link, op, t, state, on_progress, timeout_per_log_s)
+                ops_stats["frames"] += op.frames
+                ops_stats["bad_frames"] += op.bad_frames
+                ops_stats["retries"] += op.retries
+                if attempt or all(t.slots.get(i) == b for i, b in probes.items()):
+                    break
+                resumed[info.log_id] = 0
+                t.slots.clear()  # the agent holds a different log now
             images[info.log_id] = t.data()
     except BaseException:
         state.save()  # whatever arrived survives a broken link or Ctrl-C
