@@ -46,7 +46,7 @@ def run_batch(pers: int, p64: np.ndarray, p32: np.ndarray, pv: np.ndarray,
               rng: np.ndarray, n_loops: int) -> np.ndarray:
     """(N, n_loops, REC_SIZE) records for N trials: plant rows pv[i], rng states rng[i]."""
     n = pv.shape[0]
-    rec = np.zeros((n, n_loops, REC_SIZE))
+    rec = np.empty((n, n_loops, REC_SIZE))  # every cell is written by tick; first touch in parallel
     for i in prange(n):
         run_dive(pers, p64, p32, pv[i], rng[i], n_loops, rec[i])
     return rec
