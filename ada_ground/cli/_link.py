@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 
 import typer
 
-from ada_ground.station.link import Link
+from ada_ground.station.link import Link, Listener
 from firmware_protocol.mavlink import DEFAULT_BAUD
 
 PORT_HELP = ("serial port or pyserial URL: /dev/ttyACM0, COM3, socket://127.0.0.1:5760, "
@@ -19,9 +19,10 @@ TimeoutOpt = typer.Option(5.0, "--timeout", help="seconds to wait for the agent'
 
 @contextmanager
 def connected(port: str, baud: int = DEFAULT_BAUD, timeout_s: float = 5.0,
-              record: bool = False) -> Iterator[Link]:
-    """Open ``port``, wait for the agent's HEARTBEAT, close on exit."""
+              record: bool = False, listeners: Sequence[Listener] = ()) -> Iterator[Link]:
+    """Open ``port``, attach ``listeners``, wait for the agent's HEARTBEAT, close on exit."""
     link = Link.open(port, baud=baud, record=record)
+    link.listeners.extend(listeners)
     try:
         link.connect(timeout_s)
         yield link

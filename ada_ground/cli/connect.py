@@ -40,9 +40,8 @@ def connect(
     temperature and link statistics, refreshed live."""
     tlog = TlogWriter(record) if record is not None else None
     try:
-        with connected(port, baud, timeout, record=tlog is not None) as link:
-            if tlog is not None:
-                link.listeners.append(tlog)
+        with connected(port, baud, timeout, record=tlog is not None,
+                       listeners=[tlog] if tlog is not None else []) as link:
             if rerun:
                 import rerun as rr
 
