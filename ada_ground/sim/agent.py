@@ -119,6 +119,7 @@ class SimAgent:
         self._ram: bytes | None = None
         self._start_requested = False
         self._wait = 0
+        self._start_ms = 0
         self._p0_pa = self._cfg.p_atm_pa + self._cfg.rho_water * self._cfg.g_m_s2 * max(
             self._cfg.z0_m, 0.0)
         self._repack()
@@ -224,6 +225,7 @@ class SimAgent:
         if self._pers == AFFL_2017:
             self._p0_pa = self._read_pressure()
         self._state = DiveState.DIVING
+        self._start_ms = int(round(self._t_s * 1000.0))
         self._dive_k = 0
         self._dive_rec = []
         self._ctl.reset()
@@ -231,8 +233,8 @@ class SimAgent:
     def _end_dive(self) -> None:
         rec = np.array(self._dive_rec) if self._dive_rec else np.zeros((0, F.REC_SIZE))
         dec = log_decimation(self._params)
-        self._eeprom = L.eeprom_image(self._pers, rec, self._params, dec)
-        self._ram = L.ram_image(rec, self._params)
+        self._eeprom = L.eeprom_image(self._pers, rec, self._params, dec, self._start_ms)
+        self._ram = L.ram_image(rec, self._params, self._start_ms)
         self._last_dive = rec
         self._state = DiveState.SURFACING
 

@@ -33,8 +33,10 @@ def _f32(a: np.ndarray) -> np.ndarray:
 
 
 def eeprom_image(pers: int, rec: np.ndarray, params: Mapping[str, float],
-                 decimation: int) -> bytes:
-    """The EEPROM image after a dive with records ``rec`` (n_loops, REC_SIZE)."""
+                 decimation: int, dive_start_ms: int = 0) -> bytes:
+    """The EEPROM image after a dive with records ``rec`` (n_loops, REC_SIZE).
+
+    ``dive_start_ms``: agent time of the dive start since boot (0 = unknown; v2 only)."""
     r = rec[::decimation]
     if pers == AFFL_2017:
         log = eeprom_v1.from_values(_f32(r[:, F.R_ZM]), _f32(r[:, F.R_ZDOT]),
@@ -44,13 +46,14 @@ def eeprom_image(pers: int, rec: np.ndarray, params: Mapping[str, float],
         _f32(r[:, F.R_ZM]), _f32(r[:, F.R_ZDOT]), _f32(r[:, F.R_ALPHA]), _f32(r[:, F.R_GAMMA]),
         _f32(r[:, F.R_SIGMA]), _f32(r[:, F.R_DHAT]), period_ms=int(round(decimation * 25)),
         params=params, controller=int(params["CTRL_KIND"]), profile=int(params["PROF_KIND"]),
-        clip=True)
+        dive_start_ms=dive_start_ms, clip=True)
     return eeprom_v2.encode(log)
 
 
-def ram_image(rec: np.ndarray, params: Mapping[str, float]) -> bytes:
+def ram_image(rec: np.ndarray, params: Mapping[str, float], dive_start_ms: int = 0) -> bytes:
     """The 40 Hz RAM log ``(z, gamma)`` as float32, as log id 2."""
     return ramlog.encode(ramlog.from_values(rec[:, F.R_ZM], rec[:, F.R_GAMMA],
+                                            dive_start_ms=dive_start_ms,
                                             param_hash=param_hash(params)))
 
 
