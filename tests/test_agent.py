@@ -122,3 +122,15 @@ def test_published_start_condition() -> None:
     shallow.arm()
     for _ in range(400):
         assert shallow.step().state == DiveState.ARMED
+
+
+def test_raw_sensor_path() -> None:
+    """raw_sensor=True: every loop's pressure comes from D1/D2 counts through the PROM."""
+    from ada_ground.sim import ms5803
+
+    agent = SimAgent({"DIVE_DURATION": 1.0}, raw_sensor=True, plant={"z0_m": 0.3})
+    tel = agent.step()
+    d1, d2 = agent.last_raw_counts
+    p, t = ms5803.compensate(d1, d2)
+    assert float(p) == tel.pressure_pa
+    assert abs(tel.pressure_pa - (101325 + 998.2 * 9.81 * 0.3)) < 10  # 0.1 mbar

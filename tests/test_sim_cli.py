@@ -37,3 +37,21 @@ def test_sim_run_bad_option_is_one_line(tmp_path: Path) -> None:
                                  "--controller", "pid", "--out", str(tmp_path)],
                                 standalone_mode=False))
     assert info.value.code == 2
+
+
+def test_sim_sweep_prints_table(tmp_path: Path) -> None:
+    csv = tmp_path / "sweep.csv"
+    res = CliRunner().invoke(app, ["sim", "sweep", "--plan", str(PLANS / "hold.toml"),
+                                   "--grid", "CTRL_PHI=0,0.03", "--trials", "1",
+                                   "--out", str(csv)])
+    assert res.exit_code == 0, res.output
+    assert "cost_m" in res.output
+    assert csv.read_text().count("\n") == 3  # header + 2 grid points
+
+
+def test_sim_validate_writes_report(tmp_path: Path) -> None:
+    out = tmp_path / "validation.md"
+    res = CliRunner().invoke(app, ["sim", "validate", "--trials", "1", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    text = out.read_text()
+    assert "## 1. Depth holding" in text and "vertical orbit" in text

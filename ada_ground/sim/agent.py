@@ -28,6 +28,7 @@ from ada_ground.control.state import ControllerState
 from ada_ground.errors import AdaGroundError, UsageError
 from ada_ground.sim import firmware as F
 from ada_ground.sim import logs as L
+from ada_ground.sim import ms5803
 from ada_ground.sim import plant as PL
 from ada_ground.sim.actuator import COUNT, HOMING, new_actuator
 from ada_ground.sim.noise import seed_state
@@ -91,13 +92,18 @@ class SimAgent:
 
     def __init__(self, params: Mapping[str, float] | None = None, *,
                  personality: str = "paper", plant: Mapping[str, float] | None = None,
-                 seed: int = 0) -> None:
+                 seed: int = 0, raw_sensor: bool = False) -> None:
+        """``raw_sensor``: read the MS5803 through its D1/D2 counts and PROM every loop
+        (ada_ground.sim.ms5803, slower); otherwise the kernels' equivalent fast path."""
         self._pers = personality_code(personality)
         self.personality = personality
         self._params = factory_params(personality, params)
         self._cfg = plant_config(plant)
         self._seed = int(seed)
         self._temp_c = round(self._cfg.temperature_c, 2)
+        self._raw = bool(raw_sensor)
+        self._raw_rng = np.random.default_rng([self._seed, 7])
+        self.last_raw_counts: tuple[int, int] | None = None
         self._eeprom = L.ERASED_EEPROM
         self._boots = 0
         self.reboot()
@@ -199,6 +205,14 @@ class SimAgent:
         pg = PL.gauge_pressure_pa(self._t_s, self._x[0], self._x[2], self._pv)
         return read_pressure_pa(self._pv[PL.P_ATM] + pg, self._pv[PL.NOISE_PA], self._rng)
 
+    def _raw_read(self) -> float:
+        """One MS5803 read through D1/D2 and the PROM (second-order compensation)."""
+        pg = PL.gauge_pressure_pa(self._t_s, self._x[0], self._x[2], self._pv)
+        reading = ms5803.read(self._pv[PL.P_ATM] + pg, self._cfg.temperature_c,
+                              int(self._params["SENS_OSR"]), self._raw_rng)
+        self.last_raw_counts = (int(reading.d1), int(reading.d2))
+        return float(reading.pressure_pa)
+
     def _mode(self) -> int:
         st = self._state
         if st == DiveState.ARMED:
@@ -245,7 +259,7 @@ class SimAgent:
         c = self._ctl
         F.tick(mode, self._pers, k, self._t_s, self._x, self._act, c.cs64, c.cs32, c.psi64,
                c.psi32, c.out, self._p64, self._p32, self._pv, self._rng, self._p0_pa,
-               self._rec)
+               self._rec, self._raw_read() if self._raw else -1.0)
         rec = self._rec
         r = rec.tolist()  # Python floats: one conversion instead of twelve
         if mode == F.M_DIVING:

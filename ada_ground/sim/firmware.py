@@ -71,11 +71,17 @@ def depth_from_pressure(pers: int, p_pa: float, p0_pa: float, p64: np.ndarray) -
 def tick(mode: int, pers: int, k_loop: int, t_s: float, x: np.ndarray, act: np.ndarray,
          cs64: np.ndarray, cs32: np.ndarray, psi64: np.ndarray, psi32: np.ndarray,
          out: np.ndarray, p64: np.ndarray, p32: np.ndarray, pv: np.ndarray,
-         rng: np.ndarray, p0_pa: float, rec: np.ndarray) -> None:
-    """One 25 ms loop at plant time ``t_s`` (dive loop index ``k_loop`` while diving)."""
+         rng: np.ndarray, p0_pa: float, rec: np.ndarray, p_read_pa: float = -1.0) -> None:
+    """One 25 ms loop at plant time ``t_s`` (dive loop index ``k_loop`` while diving).
+
+    ``p_read_pa`` >= 0 is a reading made outside (the SimAgent's raw D1/D2 path);
+    otherwise the kernel reads the sensor itself (:mod:`ada_ground.sim.sensor_fast`)."""
     z0, w0, x0, u0 = x[0], x[1], x[2], x[3]  # the state at the start of the loop
-    p_gauge = PL.gauge_pressure_pa(t_s, z0, x0, pv)
-    p_pa = read_pressure_pa(pv[PL.P_ATM] + p_gauge, pv[PL.NOISE_PA], rng)
+    if p_read_pa >= 0.0:
+        p_pa = p_read_pa
+    else:
+        p_gauge = PL.gauge_pressure_pa(t_s, z0, x0, pv)
+        p_pa = read_pressure_pa(pv[PL.P_ATM] + p_gauge, pv[PL.NOISE_PA], rng)
     budget = step_budget(k_loop, p64[P.STEP_RATE], DT_S)
     steps = 0
     z_m = 0.0
