@@ -316,6 +316,67 @@ def _ground_session() -> Target:
                   mavlink_fixup)
 
 
+# what the agent sends: the ground session must survive any field values in them
+DEVICE_MESSAGES = ("HEARTBEAT", "PARAM_VALUE", "COMMAND_ACK", "LOG_ENTRY", "LOG_DATA",
+                   "AUTOPILOT_VERSION", "STATUSTEXT", "NAMED_VALUE_FLOAT",
+                   "GLOBAL_POSITION_INT", "VFR_HUD", "SCALED_PRESSURE2")
+
+
+def device_classes() -> list[type]:
+    """pymavlink message classes of DEVICE_MESSAGES, in that order."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    by_name = {c.msgname: c for c in mavlink.mavlink_map.values()}
+    return [by_name[n] for n in DEVICE_MESSAGES]
+
+
+def device_frames(records: Sequence[tuple[int, bytes]]) -> bytes:
+    """MAVLink 2 frames from the agent (system 1, component 1) with the given raw
+    payloads, ``(message index in DEVICE_MESSAGES, payload)``; checksums sealed by
+    :func:`mavlink_fixup`, so every field value reaches the session's decoder."""
+    classes = device_classes()
+    out = bytearray()
+    for seq, (index, payload) in enumerate(records):
+        cls = classes[index % len(classes)]
+        body = payload[: cls.unpacker.size] or b"\0"
+        out += bytes([0xFD, len(body), 0, 0, seq % 256, 1, 1]) + cls.id.to_bytes(3, "little")
+        out += body + b"\0\0"
+    return mavlink_fixup(bytes(out))
+
+
+def fields_to_frames(data: bytes) -> bytes:
+    """Fuzz bytes as records ``index, length, payload...`` -> sealed device frames."""
+    records, pos = [], 0
+    while pos + 2 <= len(data):
+        n = data[pos + 1]
+        records.append((data[pos], data[pos + 2 : pos + 2 + n]))
+        pos += 2 + n
+    return device_frames(records)
+
+
+def _device_fields() -> Target:
+    """Any field values in the messages the agent sends, through session and log ops."""
+    download = _log_download()
+    classes = device_classes()
+
+    def run(data: bytes) -> None:
+        download.run(fields_to_frames(data))
+
+    ids = {cls.id: i for i, cls in enumerate(classes)}
+    seed = bytearray()
+    stream = _ground_session().seeds[0]  # real frames packed by pymavlink
+    pos = 0
+    while pos + 12 <= len(stream):
+        n = stream[pos + 1]
+        msgid = int.from_bytes(stream[pos + 7 : pos + 10], "little")
+        if msgid in ids:
+            seed += bytes([ids[msgid], n]) + stream[pos + 10 : pos + 10 + n]
+        pos += n + 12
+    entry = ids[classes[DEVICE_MESSAGES.index("LOG_ENTRY")].id]
+    small = bytes([entry, 14]) + bytes(4) + (200).to_bytes(4, "little") + bytes([1, 0, 1, 0, 1, 0])
+    return Target("mavlink-fields", run, (bytes(seed), small), slow=True)
+
+
 def _has_param(name: str) -> bool:
     from firmware_protocol import params
 
@@ -353,31 +414,20 @@ def _log_download() -> Target:
     frames += [mavlink.MAVLink_log_data_message(1, ofs, min(90, 200 - ofs),
                                                 bytes(90)).pack(mav) for ofs in (0, 90, 180)]
     return Target("mavlink-log-download", run, (b"".join(bytes(f) for f in frames),),
-                  mavlink_fixup, known=_huge_log_entry)
-
-
-HUGE_LOG_BYTES = 2 * 2**20  # the largest real image (RAM log) is 1.1 MiB
-
-
-def _huge_log_entry(data: bytes) -> str | None:
-    """Known finding: a LOG_ENTRY claiming a huge size makes LogDownload hang."""
-    from pymavlink.dialects.v20 import common as mavlink
-
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
-    for msg in parser.parse_buffer(data) or []:
-        if msg.get_type() == "LOG_ENTRY" and msg.size > HUGE_LOG_BYTES:
-            return "huge-log-entry"
-    return None
+                  mavlink_fixup)
 
 
 # LOG_ENTRY(id=1, num_logs=1, last_log_num=1, time_utc=0, size=2**32 - 1) from the agent
 HUGE_LOG_ENTRY = bytes.fromhex("fd0d000000010176000000000000ffffffff010001000103d7")
 
-FINDINGS: tuple[Finding, ...] = (
+# findings that were fixed: their minimal inputs stay in the tests as regressions
+FIXED: tuple[Finding, ...] = (
     Finding("mavlink-log-download", HUGE_LOG_ENTRY,
-            "ada_ground/link/ops.py: LogDownload.start on a LOG_ENTRY of size 2**32-1 builds "
-            "a 47.7-million-slot missing() list (> 60 s CPU, GBs); sizes are not bounded"),
+            "ada_ground/link/ops.py: LogDownload.start on a LOG_ENTRY of size 2**32-1 built "
+            "a 47.7-million-slot missing() list (> 60 s CPU, GBs); fixed in c68fe05"),
+)
+
+FINDINGS: tuple[Finding, ...] = (
     Finding("plan-file", b"\x9e",
             "ada_ground/sim/plan.py: load_plan reads with read_text(encoding='utf-8') and "
             "lets UnicodeDecodeError out for a file that is not UTF-8"),
@@ -451,6 +501,7 @@ BUILDERS: dict[str, Callable[[], Target]] = {
     "sniff": _sniff,
     "mavlink-ground": _ground_session,
     "mavlink-log-download": _log_download,
+    "mavlink-fields": _device_fields,
     "params-json": _params_file(".json", (b'{"CTRL_LAMBDA": 0.8}',
                                            b'{"params": {"CTRL_PHI": 0.5, "CTRL_KIND": 1}}')),
     "params-toml": _params_file(".toml", (b"CTRL_LAMBDA = 0.8\n",

@@ -125,3 +125,23 @@ def test_known_findings(finding: ft.Finding) -> None:
 
     target = dataclasses.replace(_target(finding.target), known=None)
     ft.check(target, finding.data, max_s=1.0)
+
+
+@pytest.mark.parametrize("finding", ft.FIXED, ids=lambda f: f.target)
+def test_fixed_findings_stay_fixed(finding: ft.Finding) -> None:
+    ft.check(_target(finding.target), finding.data, max_s=1.0)
+
+
+@pytest.mark.parametrize("name", ["mavlink-ground", "mavlink-log-download"])
+def test_device_messages_with_any_field_values(name: str) -> None:
+    """Sealed frames of every message the agent sends, with arbitrary payload bytes."""
+    target = _target(name)
+    n_kinds = len(ft.DEVICE_MESSAGES)
+
+    @FAST
+    @given(st.lists(st.tuples(st.integers(0, n_kinds - 1), st.binary(min_size=1, max_size=60)),
+                    min_size=1, max_size=6))
+    def run(records: list[tuple[int, bytes]]) -> None:
+        ft.check(target, ft.device_frames(records))
+
+    run()
