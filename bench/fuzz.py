@@ -168,8 +168,9 @@ def main() -> int:
                                       args.trace_every) for n in names}
         for name, fut in futures.items():
             fig = figures[name] = fut.result()
+            extra = f" ({fig['libfuzzer']})" if "libfuzzer" in fig else ""
             print(f"{name}: {fig['inputs']} inputs in {fig['seconds']} s, "
-                  f"{len(fig['findings'])} new findings", flush=True)  # type: ignore[arg-type]
+                  f"{len(fig['findings'])} new findings{extra}", flush=True)  # type: ignore[arg-type]
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 1 if any(f["findings"] for f in figures.values()) else 0  # type: ignore[index]

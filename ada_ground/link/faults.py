@@ -35,7 +35,7 @@ API::
     inj = FaultInjector(spec)              # sans-I/O, one direction
     out = inj.feed(data, now_s)            # bytes that have arrived by now_s
     out += inj.poll(later_s)               # delayed bytes as their time comes
-    inj.next_due_s, inj.disconnected, inj.stats
+    inj.next_due_s, inj.disconnected, inj.stats  # disconnect_at_s counts from the first feed
 
     port = FaultySerial(serial.serial_for_url("loop://"), spec)   # wraps any SerialBase
     port = open_port("loop://?faults=corrupt=0.01,seed=3", timeout=1)
