@@ -18,6 +18,7 @@ from ada_ground.link.faults import (
     FaultSpec,
     FaultySerial,
     LinkDisconnected,
+    WireFaults,
     open_port,
     parse_faults,
     split_faults_url,
@@ -354,3 +355,22 @@ def test_open_port_by_url() -> None:
         open_port("loop://?faults=drop=0.1", faults="drop=0.2")
     with pytest.raises(UsageError, match="drop"):
         open_port("loop://?faults=drop=7")
+
+
+def test_wire_faults_on_a_session_pair_param_fetch() -> None:
+    """The SessionPair hook: a full parameter fetch through 1 % corruption, 5 % frame loss."""
+    ops = pytest.importorskip("ada_ground.link.ops")
+    from ada_ground.link.pair import SessionPair
+    from ada_ground.link.responder import Responder
+    from ada_ground.link.session import Session
+    from ada_ground.sim.agent import SimAgent
+    from firmware_protocol.params import PARAMS
+
+    wire = WireFaults("corrupt=0.01,frame_drop=0.05,seed=4")
+    agent = SimAgent(None, seed=1)
+    pair = SessionPair(Session(), Responder(agent, build="paper", uid=7), wire)
+    op = pair.run_op(ops.ParamFetch(pair.ground), max_s=60.0)
+    assert op.done, op.error
+    assert list(op.result()) == [p.name for p in PARAMS]
+    assert wire.down.stats.frames_seen > 0 and wire.down.stats.bytes_corrupted > 0
+    assert op.result() == {k: pytest.approx(v, rel=1e-6) for k, v in agent.params.items()}

@@ -37,6 +37,7 @@ API::
     out += inj.poll(later_s)               # delayed bytes as their time comes
     inj.next_due_s, inj.disconnected, inj.stats  # disconnect_at_s counts from the first feed
 
+    pair = SessionPair(ground, agent, fault=WireFaults(spec))   # the in-memory wire
     port = FaultySerial(serial.serial_for_url("loop://"), spec)   # wraps any SerialBase
     port = open_port("loop://?faults=corrupt=0.01,seed=3", timeout=1)
     port = open_port("/dev/ttyUSB0", faults="drop=0.001", baudrate=57600)
@@ -68,6 +69,7 @@ __all__ = [
     "FaultStats",
     "FaultySerial",
     "LinkDisconnected",
+    "WireFaults",
     "open_port",
     "parse_faults",
     "split_faults_url",
@@ -434,6 +436,19 @@ class FaultInjector:
             free_from = end
             self._burst_left = max(0, end - n)
         return mask
+
+
+class WireFaults:
+    """A ``SessionPair`` fault hook ``(direction, data, now_s) -> bytes``: one injector
+    for ``"up"`` (ground -> agent) and one for ``"down"``, with their own seeds."""
+
+    def __init__(self, spec: FaultSpec | str) -> None:
+        self.spec = parse_faults(spec) if isinstance(spec, str) else spec
+        self.up = FaultInjector(self.spec, stream=TX_STREAM)
+        self.down = FaultInjector(self.spec, stream=RX_STREAM)
+
+    def __call__(self, direction: str, data: bytes, now_s: float) -> bytes:
+        return (self.up if direction == "up" else self.down).feed(data, now_s)
 
 
 def split_faults_url(url: str) -> tuple[str, str | None]:
