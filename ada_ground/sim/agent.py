@@ -11,7 +11,8 @@ dive state machine (firmware_protocol.DiveState) and the stored logs:
 
 Depth zero: ada-affl-2017 takes p0 when the dive starts (the start point); paper takes
 it at ``arm`` (the agent is at the surface then). Until the dive starts the
-experimenter holds the agent at the plant's z0.
+experimenter holds the agent at the plant's z0. A fresh agent's parameters are
+``factory_params(personality, params)`` (ada_ground.control.personality).
 """
 
 from __future__ import annotations
