@@ -36,7 +36,8 @@ def main() -> None:
     ap.add_argument("--write", type=int, default=100, help="dives to write as log folders")
     args = ap.parse_args()
     cores = os.cpu_count() or 1
-    print(f"cores: {cores} (numba threads {numba.get_num_threads()})")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"cores: {cores} (numba threads {numba.get_num_threads()}), load average {load:.2f}")
     for pers in ("paper", "ada-affl-2017"):
         simulate(personality=pers, trials=2)  # compile / load the cache
         one = _best(lambda p=pers: simulate(personality=p, trials=1))
@@ -53,8 +54,13 @@ def main() -> None:
         print(f"[{pers}] one dive through SimAgent.step (40 Hz API, incl. homing): "
               f"{(DIVE_S + 3.0) / t:,.0f}x real time")
         big = _best(lambda p=pers: simulate(personality=p, trials=args.trials), repeat=2)
+        c0 = time.process_time()
+        simulate(personality=pers, trials=args.trials)
+        cpu = time.process_time() - c0
         print(f"[{pers}] {args.trials} dives in one batch: "
-              f"{args.trials * DIVE_S / big:,.0f}x real time aggregate ({big:.2f} s wall)")
+              f"{args.trials * DIVE_S / big:,.0f}x real time aggregate ({big:.2f} s wall); "
+              f"{cpu:.2f} CPU s, i.e. {args.trials * DIVE_S / (cpu / cores):,.0f}x on "
+              f"{cores} otherwise idle cores")
     res = simulate(trials=args.write)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
