@@ -1,14 +1,125 @@
-"""`ada-ground demo`: not built yet."""
+"""`ada-ground demo`: the whole journey on the built-in simulated ADA.
+
+Plan upload -> dive (watched live) -> log download over a paced 115200-baud ``sim://``
+link, then the paper's experiments in batch for both controllers, then the report.
+Everything goes below ``--out``; nothing outside it is touched.
+"""
 
 from __future__ import annotations
 
-import typer
+import time
+from pathlib import Path
+from typing import Annotated
 
-from ada_ground.cli._stub import register_stub
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+from ada_ground.errors import UsageError
+from firmware_protocol.dive import DiveState
 
 HELP = "Plan upload, dive, download and report on the built-in simulated ADA"
+PLANS_DIR = Path(__file__).resolve().parents[2] / "plans"
+BATCH_PLANS = ("hold", "sine", "waves")
+CONTROLLERS = ("fl", "affl")
+
+
+def _plan(name: str) -> Path:
+    path = PLANS_DIR / f"{name}.toml"
+    if not path.is_file():
+        raise UsageError(f"{path}: shipped plan not found (run the demo from the repository)")
+    return path
+
+
+def _watch_dive(link, console: Console, duration_s: float) -> None:
+    """Pump the link until the agent has surfaced, showing depth against setpoint."""
+    from ada_ground.station.dive import start
+
+    start(link, wait_diving_s=10.0)
+    columns = (TextColumn("[bold]{task.description}"), BarColumn(),
+               TextColumn("{task.fields[line]}"), TimeRemainingColumn())
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task("diving", total=duration_s, line="")
+        deadline = time.monotonic() + 120.0
+        t0_s: float | None = None  # agent clock when the dive was first seen
+        while link.session.state != DiveState.SURFACED:
+            if time.monotonic() > deadline:
+                raise UsageError("demo: the simulated dive did not end within 120 s")
+            link.pump()
+            tel = link.session.telemetry
+            if "z_m" not in tel or "t_s" not in tel:
+                continue
+            if t0_s is None and link.session.state == DiveState.DIVING:
+                t0_s = tel["t_s"]
+            done = duration_s if t0_s is None else min(tel["t_s"] - t0_s, duration_s)
+            line = (f"z {tel['z_m']:+.3f} m  z_d {tel.get('z_d_m', float('nan')):.3f} m  "
+                    f"γ {tel.get('gamma_deg', float('nan')):+6.1f}°")
+            bar.update(task, completed=done if t0_s is not None else 0.0, line=line)
+        bar.update(task, completed=duration_s, description="surfaced")
+
+
+def demo(
+    out: Annotated[Path, typer.Option("--out", help="output folder")] = Path("demo-out"),
+    speed: Annotated[float, typer.Option("--speed", min=1.0,
+                                         help="simulated seconds per wall second")] = 16.0,
+    trials: Annotated[int, typer.Option("--trials", min=1, help="batch trials per plan")] = 4,
+    seed: Annotated[int, typer.Option("--seed", min=0)] = 1,
+) -> None:
+    """Upload plans/hold.toml, dive, download the logs, simulate the paper's experiments
+    for FL and AFFL, and write the report (report.html, report.rrd, metrics.json)."""
+    from ada_ground.cli._link import connected
+    from ada_ground.sim.batch import simulate_plan, write_trials
+    from ada_ground.sim.plan import load_plan
+    from ada_ground.station.dive import plan_parameters, upload
+    from ada_ground.station.download import download_logs
+    from analysis.report import run
+    from analysis.terminal import print_summary
+
+    console = Console()
+    if (out / "report" / "metrics.json").exists():
+        raise UsageError(f"{out}: already holds a demo; remove it or choose another --out")
+    hold = _plan("hold")
+    url = f"sim://?speed={speed:g}&seed={seed}&baud=115200&flash={out / 'sim-flash.json'}"
+    out.mkdir(parents=True, exist_ok=True)
+    console.rule("[bold]1. the ground station and the simulated ADA")
+    console.print(f"port {url}")
+    dive_dir = out / "dive-link"
+    with connected(url, timeout_s=10.0) as link:
+        ident = link.session.identity
+        console.print(f"agent: {ident.version_text if ident is not None else 'no identity'}")
+        values = plan_parameters(str(hold))
+        result = upload(link, values)
+        console.print(f"uploaded {hold.name}: {len(result.changed)} parameters changed, "
+                      f"{result.unchanged} already set, all read back equal")
+        _watch_dive(link, console, values.get("DIVE_DURATION", 64.0))
+        console.rule("[bold]2. log download at 115200 baud")
+        with Progress(console=console) as bar:
+            task = bar.add_task("downloading", total=None)
+
+            def on_progress(p) -> None:
+                bar.update(task, total=p.size_bytes, completed=p.received_bytes,
+                           description=f"log {p.log_id}  {p.bytes_per_s / 1000:.1f} kB/s")
+
+            got = download_logs(link, dive_dir, on_progress=on_progress)
+        s = got.stats
+        console.print(f"{dive_dir}: {len(got.images)} logs, {s['bytes']} bytes, "
+                      f"{s['bytes_per_s'] / 11520:.0%} of the 115200-baud wire")
+    console.rule("[bold]3. the paper's experiments in batch, FL and AFFL")
+    inputs = [dive_dir]
+    for name in BATCH_PLANS:
+        plan = load_plan(_plan(name))
+        for ctl in CONTROLLERS:
+            folder = out / "sim" / f"{name}-{ctl}"
+            res = simulate_plan(plan, controller=ctl, trials=trials, seed=seed)
+            write_trials(res, folder, plan, overwrite=True)
+            inputs.append(folder)
+            console.print(f"{folder}: {trials} dives ({res.personality}, {res.controller})")
+    console.rule("[bold]4. the report")
+    report, written = run(inputs, out / "report")
+    print_summary(report, written.paths())
+    console.print(f"open {written.html} or run: .venv/bin/rerun {written.rrd}")
 
 
 def register(app: typer.Typer) -> None:
     """Add `demo` to the main app."""
-    register_stub(app, "demo", HELP)
+    app.command("demo", help=HELP)(demo)
