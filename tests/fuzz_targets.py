@@ -313,7 +313,23 @@ def _ground_session() -> Target:
     ]
     frames = [bytes(m.pack(mav)) for m in msgs if m is not None]
     return Target("mavlink-ground", run, (b"".join(frames), frames[0], frames[3]),
-                  mavlink_fixup)
+                  mavlink_fixup, known=nonfinite_int_param)
+
+
+def nonfinite_int_param(data: bytes) -> str | None:
+    """Known finding F3: an INT32 PARAM_VALUE holding NaN or inf escapes as ValueError /
+    OverflowError from firmware_protocol.mavlink.decode_param_value."""
+    import math
+
+    from pymavlink.dialects.v20 import common as mavlink
+
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    for msg in parser.parse_buffer(data) or []:
+        if msg.get_type() == "PARAM_VALUE" and msg.param_type == mavlink.MAV_PARAM_TYPE_INT32 \
+                and not math.isfinite(msg.param_value):
+            return "F3"
+    return None
 
 
 # what the agent sends: the ground session must survive any field values in them
@@ -374,7 +390,8 @@ def _device_fields() -> Target:
         pos += n + 12
     entry = ids[classes[DEVICE_MESSAGES.index("LOG_ENTRY")].id]
     small = bytes([entry, 14]) + bytes(4) + (200).to_bytes(4, "little") + bytes([1, 0, 1, 0, 1, 0])
-    return Target("mavlink-fields", run, (bytes(seed), small), slow=True)
+    return Target("mavlink-fields", run, (bytes(seed), small), slow=True,
+                  known=lambda d: nonfinite_int_param(fields_to_frames(d)))
 
 
 def _has_param(name: str) -> bool:
@@ -414,7 +431,7 @@ def _log_download() -> Target:
     frames += [mavlink.MAVLink_log_data_message(1, ofs, min(90, 200 - ofs),
                                                 bytes(90)).pack(mav) for ofs in (0, 90, 180)]
     return Target("mavlink-log-download", run, (b"".join(bytes(f) for f in frames),),
-                  mavlink_fixup)
+                  mavlink_fixup, known=nonfinite_int_param)
 
 
 # LOG_ENTRY(id=1, num_logs=1, last_log_num=1, time_utc=0, size=2**32 - 1) from the agent
@@ -428,6 +445,14 @@ FIXED: tuple[Finding, ...] = (
 )
 
 FINDINGS: tuple[Finding, ...] = (
+    Finding("mavlink-ground", bytes.fromhex(  # PARAM_VALUE CTRL_KIND = NaN, type INT32
+        "fd1900000001011600000000c07f150000004354524c5f4b494e440000000000000006dc1c"),
+        "firmware_protocol/mavlink.py decode_param_value: round(NaN) of an INT32 "
+        "PARAM_VALUE from the device raises ValueError"),
+    Finding("mavlink-ground", bytes.fromhex(  # PARAM_VALUE CTRL_KIND = inf, type INT32
+        "fd1900000001011600000000807f150000004354524c5f4b494e440000000000000006aa7c"),
+        "firmware_protocol/mavlink.py decode_param_value: round(inf) of an INT32 "
+        "PARAM_VALUE from the device raises OverflowError"),
     Finding("plan-file", b"\x9e",
             "ada_ground/sim/plan.py: load_plan reads with read_text(encoding='utf-8') and "
             "lets UnicodeDecodeError out for a file that is not UTF-8"),

@@ -115,9 +115,9 @@ def test_a_big_allocation_is_caught() -> None:
 
 @pytest.mark.parametrize(
     "finding",
-    [pytest.param(f, id=f.target, marks=pytest.mark.xfail(reason=f.reason, strict=True,
+    [pytest.param(f, id=f"{f.target}-{i}", marks=pytest.mark.xfail(reason=f.reason, strict=True,
                                                            raises=(Exception, AssertionError)))
-     for f in ft.FINDINGS],
+     for i, f in enumerate(ft.FINDINGS)],
 )
 def test_known_findings(finding: ft.Finding) -> None:
     """Each known finding's minimal input, without the filter that keeps fuzzing past it."""
