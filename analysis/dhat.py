@@ -65,8 +65,10 @@ def replayed(samples_40hz: pd.DataFrame | None, params: Mapping[str, float],
         from ada_ground.control.replay import replay
     except ImportError:
         return None
-    t = samples_40hz["t_s"].to_numpy(dtype=float)
-    z = samples_40hz["z_m"].to_numpy(dtype=float)
+    # the replayed observer needs every 25 ms loop: rows a noisy capture lost are
+    # linearly interpolated onto the uniform grid
+    t, z = uniform(samples_40hz["t_s"].to_numpy(dtype=float),
+                   samples_40hz["z_m"].to_numpy(dtype=float), "40 Hz depth")
     try:
         out = replay(t, z, dict(params), personality=personality)
     except Exception as exc:  # the replay's own errors carry their message

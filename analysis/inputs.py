@@ -176,8 +176,8 @@ def load_file(path: Path, overrides: Mapping[str, float] | None = None) -> Trial
         lost = int(sam[["z_m", "gamma_deg"]].isna().any(axis=1).sum())
         if lost:
             sam = sam.dropna(subset=["z_m", "gamma_deg"]).reset_index(drop=True)
-            notes.append(f"{path.name}: {lost} samples unrecovered (dropped; inner gaps "
-                         "interpolated)")
+            notes.append(f"{path.name}: {lost} samples unrecovered (dropped; the d_hat replay "
+                         "interpolates inner gaps)")
     for frame in (rec, sam):
         if frame is not None and len(frame) < 8:
             raise InputError(path, f"only {len(frame)} samples decoded")
