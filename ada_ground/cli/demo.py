@@ -20,7 +20,7 @@ from firmware_protocol.dive import DiveState
 
 HELP = "Plan upload, dive, download and report on the built-in simulated ADA"
 PLANS_DIR = Path(__file__).resolve().parents[2] / "plans"
-BATCH_PLANS = ("hold", "sine", "waves")
+BATCH_PLANS = ("hold", "sine", "waves", "hold-2017", "sine-2017")
 CONTROLLERS = ("fl", "affl")
 
 
@@ -56,6 +56,35 @@ def _watch_dive(link, console: Console, duration_s: float) -> None:
                     f"γ {tel.get('gamma_deg', float('nan')):+6.1f}°")
             bar.update(task, completed=done if t0_s is not None else 0.0, line=line)
         bar.update(task, completed=duration_s, description="surfaced")
+
+
+def _legacy_capture(out: Path, seed: int) -> list[Path]:
+    """A dive of the published build (phi = 0), saved the way its users have it: the
+    2048-byte EEPROM image, and a 9600-baud serial capture of the text dump that starts
+    mid-block, carries the dive's `dummy` noise and has a few corrupted characters."""
+    import numpy as np
+
+    from ada_ground.control.personality import PUBLISHED_BUILD
+    from ada_ground.sim.batch import simulate, trial_folder
+    from firmware_protocol import logfolder as lf
+    from firmware_protocol import ramlog, textdump
+
+    res = simulate(PUBLISHED_BUILD, personality="ada-affl-2017", trials=1, seed=seed,
+                   trim_sd_cm3=0.1)
+    images, _ = trial_folder(res, 0)
+    ram = ramlog.to_frame(ramlog.decode(images[lf.RAM_BIN]))
+    block = textdump.render_block(ram["z_m"].to_numpy(), ram["gamma_deg"].to_numpy())
+    text = bytearray((textdump.DUMMY_LINE * 5).encode()
+                     + block[len(block) // 3:].encode() + (block * 2).encode())
+    rng = np.random.default_rng(seed)
+    for pos in rng.choice(len(text), size=12, replace=False):  # line noise on the cable
+        text[pos] = int(rng.choice(list(b"0123456789,.-x")))
+    folder = out / "legacy"
+    folder.mkdir(parents=True, exist_ok=True)
+    eeprom, capture = folder / "ADA_EEPROM.bin", folder / "capture-9600.txt"
+    eeprom.write_bytes(images[lf.EEPROM_BIN])
+    capture.write_bytes(bytes(text))
+    return [eeprom, capture]
 
 
 def demo(
@@ -117,6 +146,13 @@ def demo(
     console.rule("[bold]4. the report")
     report, written = run(inputs, out / "report")
     print_summary(report, written.paths())
+    console.rule("[bold]5. a published-firmware EEPROM image and serial capture")
+    legacy = _legacy_capture(out, seed)
+    for path in legacy:
+        console.print(f"{path} ({path.stat().st_size} bytes)")
+    report_legacy, written_legacy = run(legacy, out / "report-legacy")
+    print_summary(report_legacy, written_legacy.paths())
+    console.rule("[bold]done")
     console.print(f"open {written.html} or run: .venv/bin/rerun {written.rrd}")
 
 
