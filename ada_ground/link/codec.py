@@ -7,7 +7,7 @@ and keeps a sample of the junk, so a station can tell a text dump from silence.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -25,7 +25,8 @@ class LinkStats:
     seq_gaps: int = 0  # times the sequence number jumped
     frames_lost: int = 0  # frames missing by the sequence numbers
     junk_bytes: int = 0  # bytes that were not part of any frame
-    bad_signatures: int = 0
+    bad_signatures: int = 0  # signed frames with a wrong signature or an old timestamp
+    unsigned_rejected: int = 0  # unsigned frames refused because signing is on
     frames_sent: int = 0
     bytes_sent: int = 0
 
@@ -50,14 +51,17 @@ class Codec:
         self._last_seq: dict[tuple[int, int], int] = {}
         self._c = {k: 0 for k in LinkStats.__slots__}
         self.junk_sample = bytearray()
+        self._clock_origin: tuple[float, int] | None = None
 
     # --- signing (MAVLink 2; pymavlink signs and checks, we only set it up)
     def setup_signing(self, secret_key: bytes, *, link_id: int = 0, timestamp_10us: int = 0,
                       sign_outgoing: bool = True,
-                      allow_unsigned: Callable[[int], bool] | None = None) -> None:
+                      allow_unsigned: Callable[[int], bool] | None = None,
+                      streams: Mapping[tuple[int, int, int], int] | None = None) -> None:
         """Sign what we send and check what we receive with ``secret_key`` (32 bytes).
         ``allow_unsigned(msg_id)`` says which unsigned messages are still accepted;
-        ``timestamp_10us`` is the 48-bit signing clock (10 us since 2015-01-01)."""
+        ``timestamp_10us`` is the 48-bit signing clock (10 us since 2015-01-01);
+        ``streams`` the last timestamp seen per (link id, system, component)."""
         if len(secret_key) != 32:
             raise ValueError("a MAVLink 2 signing key is 32 bytes")
         sig = self.mav.signing
@@ -65,8 +69,72 @@ class Codec:
         sig.link_id = link_id
         sig.timestamp = timestamp_10us
         sig.sign_outgoing = sign_outgoing
+        sig.stream_timestamps = dict(streams or {})
         sig.allow_unsigned_callback = (
             None if allow_unsigned is None else (lambda _mav, msg_id: allow_unsigned(msg_id)))
+        self._clock_origin = None
+        if not getattr(self.mav, "_ada_checked", False):
+            self.mav.check_signature = self._check_signature_keeping_streams(
+                self.mav.check_signature)
+            self.mav._ada_checked = True
+
+    def clear_signing(self) -> None:
+        """Stop signing and accept unsigned frames again."""
+        sig = self.mav.signing
+        sig.secret_key = None
+        sig.sign_outgoing = False
+        sig.allow_unsigned_callback = None
+        sig.stream_timestamps = {}
+
+    @property
+    def signing(self) -> bool:
+        """True when a key is set."""
+        return self.mav.signing.secret_key is not None
+
+    @property
+    def signing_timestamp(self) -> int:
+        """The timestamp the next signed frame goes out with (10 us units)."""
+        return int(self.mav.signing.timestamp)
+
+    def advance_signing_clock(self, timestamp_10us: int) -> None:
+        """Move the signing clock forward to ``timestamp_10us`` (never back)."""
+        sig = self.mav.signing
+        sig.timestamp = max(int(sig.timestamp), int(timestamp_10us))
+
+    def tick_signing_clock(self, now_s: float) -> None:
+        """Let the signing clock run with the caller's clock (10 us per 10 us of
+        ``now_s``) from the first call after set-up, so a quiet link's timestamps do not
+        fall behind its peer's (pymavlink only counts one per frame sent)."""
+        if not self.signing:
+            return
+        if self._clock_origin is None:
+            self._clock_origin = (now_s, self.signing_timestamp)
+            return
+        t0, ts0 = self._clock_origin
+        self.advance_signing_clock(ts0 + int((now_s - t0) * 100_000))
+
+    def signing_streams(self) -> dict[tuple[int, int, int], int]:
+        """Last accepted timestamp per (link id, system, component)."""
+        return dict(self.mav.signing.stream_timestamps)
+
+    def _check_signature_keeping_streams(
+            self, check: Callable[[bytearray, int, int], bool]
+    ) -> Callable[[bytearray, int, int], bool]:
+        """pymavlink stores a stream's timestamp before it checks the signature, so one
+        frame with a corrupted (CRC does not cover it) or forged timestamp would lock the
+        stream out; put the old timestamp back when the signature does not verify."""
+        def checked(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+            streams = self.mav.signing.stream_timestamps
+            key = (msgbuf[-13], src_system, src_component)
+            before = streams.get(key)
+            ok = check(msgbuf, src_system, src_component)
+            if not ok:
+                if before is None:
+                    streams.pop(key, None)
+                else:
+                    streams[key] = before
+            return ok
+        return checked
 
     # --- sending
     def pack(self, msg: mavlink.MAVLink_message) -> bytes:
@@ -104,7 +172,8 @@ class Codec:
             if room > 0:
                 self.junk_sample += bytes(m.data[:room])
         elif "signature" in reason.lower():
-            self._c["bad_signatures"] += 1
+            signed = len(m.data) > 2 and m.data[2] & mavlink.MAVLINK_IFLAG_SIGNED
+            self._c["bad_signatures" if signed else "unsigned_rejected"] += 1
         else:
             self._c["crc_errors"] += 1
 

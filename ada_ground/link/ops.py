@@ -105,6 +105,7 @@ class ParamFetch(Op):
                        f"after {self.retries} retries")
             return
         self.retries += 1
+        self.session.retries += 1
         self._last_rx_s = now_s
         if self.count is None:
             self.session.request_param_list()
@@ -156,6 +157,7 @@ class ParamWrite(Op):
                        f"{self.sent} sends ({got})")
             return
         self.retries += 1
+        self.session.retries += 1
         self._send(now_s)
 
 
@@ -200,6 +202,7 @@ class CommandOp(Op):
                        f"{self.sent} sends")
             return
         self.retries += 1
+        self.session.retries += 1
         self._send(now_s)
 
 
@@ -262,6 +265,7 @@ class LogList(Op):
             self._fail(f"log list: no complete answer after {self.retries} retries")
             return
         self.retries += 1
+        self.session.retries += 1
         self._last_s = now_s
         self.session.request_log_list()
 
@@ -390,6 +394,7 @@ class LogDownload(Op):
                        f"{self.t.n_slots} slots missing after {self.retries} retries")
             return
         self.retries += 1
+        self.session.retries += 1
         self._last_rx_s = now_s
         self._request()
 
@@ -428,4 +433,5 @@ class ParamRead(Op):
             self._fail(f"parameter {self.name}: no PARAM_VALUE after {self.sent} requests")
             return
         self.retries += 1
+        self.session.retries += 1
         self._send(now_s)

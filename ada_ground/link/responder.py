@@ -16,6 +16,11 @@ Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
   echoed / nothing is sent, plus a STATUSTEXT saying why).
 - Parameters live in a :class:`ParamFlash` (a JSON file, like the device's flash) and
   are put back into the agent after a reboot and when the responder starts.
+- Signing (SPEC.md "Signing"): ``SETUP_SIGNING`` installs a key (unsigned only while
+  none is set; then it must be signed with the current key; an all-zero key disables).
+  Once keyed, pymavlink drops unsigned frames except ALLOWED_UNSIGNED and wrongly
+  signed or replayed ones; the key, the signing clock and the last timestamp of every
+  stream are kept in the flash after each accepted signed write and at a reboot.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import json
 import os
 from collections import deque
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -38,42 +44,94 @@ from firmware_protocol.errors import ProtocolError
 from firmware_protocol.mavlink import Command
 from firmware_protocol.params import PARAMS, validate
 
+ALLOWED_UNSIGNED = frozenset({  # SPEC.md "Signing": heartbeats and reads
+    mavlink.MAVLINK_MSG_ID_HEARTBEAT,
+    mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_READ,
+    mavlink.MAVLINK_MSG_ID_PARAM_REQUEST_LIST,
+    mavlink.MAVLINK_MSG_ID_LOG_REQUEST_LIST,
+    mavlink.MAVLINK_MSG_ID_LOG_REQUEST_DATA,
+    mavlink.MAVLINK_MSG_ID_LOG_REQUEST_END,
+})
+AGENT_LINK_ID = 0
 MAX_LOG_REQUESTS = 32  # LOG_REQUEST_DATA ranges queued (MAVProxy asks for up to 20 at once)
 _TELEMETRY_PERIOD_S = 1.0 / profile.TELEMETRY_RATE_HZ
 
 
+@dataclass(frozen=True, slots=True)
+class SigningState:
+    """What the agent keeps of signing across reboots (never printed: no key in repr)."""
+
+    key: bytes = field(repr=False)
+    timestamp_10us: int = 0
+    streams: dict[tuple[int, int, int], int] = field(default_factory=dict)
+
+
 class ParamFlash:
-    """Parameter storage that survives reboots: a JSON file, or memory only (path None)."""
+    """The agent's flash: parameters and the signing state, in a JSON file (mode 0600)
+    or in memory only (path None). Each save rewrites the whole file atomically."""
 
     def __init__(self, path: str | os.PathLike[str] | None = None) -> None:
         self.path = Path(path) if path is not None else None
-        self._mem: dict[str, float] = {}
+        self._mem: dict[str, Any] = {}
 
-    def load(self) -> dict[str, float]:
-        """Stored values (unknown or invalid entries are skipped, as firmware would)."""
+    def _read(self) -> dict[str, Any]:
         if self.path is None:
             return dict(self._mem)
         try:
-            raw = json.loads(self.path.read_text())["params"]
-        except (OSError, ValueError, KeyError, TypeError):
+            doc = json.loads(self.path.read_text())
+        except (OSError, ValueError):
             return {}
+        return doc if isinstance(doc, dict) else {}
+
+    def load(self) -> dict[str, float]:
+        """Stored values (unknown or invalid entries are skipped, as firmware would)."""
+        raw = self._read().get("params")
         out: dict[str, float] = {}
         for name, v in raw.items() if isinstance(raw, dict) else ():
             try:
                 out.update(validate({name: v}))
-            except ProtocolError:
+            except (ProtocolError, TypeError, ValueError):
                 continue
         return out
 
     def save(self, values: dict[str, float]) -> None:
-        """Store ``values`` (atomically: temporary file, fsync, rename)."""
-        self._mem = dict(values)
+        """Store the parameter ``values``."""
+        self._write("params", dict(values))
+
+    def load_signing(self) -> SigningState | None:
+        """The stored signing state (None: no key, or an unreadable entry)."""
+        raw = self._read().get("signing")
+        try:
+            key = bytes.fromhex(raw["key"])
+            streams = {tuple(int(x) for x in k.split(",")): int(v)
+                       for k, v in raw.get("streams", {}).items()}
+            if len(key) != 32 or any(len(k) != 3 for k in streams):
+                return None
+            return SigningState(key, int(raw["timestamp_10us"]), streams)  # type: ignore[arg-type]
+        except (TypeError, ValueError, KeyError, AttributeError):
+            return None
+
+    def save_signing(self, state: SigningState | None) -> None:
+        """Store (None: forget) the signing state."""
+        self._write("signing", None if state is None else {
+            "key": state.key.hex(), "timestamp_10us": state.timestamp_10us,
+            "streams": {",".join(map(str, k)): v for k, v in sorted(state.streams.items())}})
+
+    def _write(self, section: str, value: Any) -> None:
+        doc = self._read()
+        if value is None:
+            doc.pop(section, None)
+        else:
+            doc[section] = value
         if self.path is None:
+            self._mem = doc
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
-        with open(tmp, "w") as f:
-            json.dump({"params": values}, f, indent=1, sort_keys=True)
+        tmp.unlink(missing_ok=True)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # 0600 from the start
+        with os.fdopen(fd, "w") as f:
+            json.dump(doc, f, indent=1, sort_keys=True)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, self.path)
@@ -119,6 +177,7 @@ class Responder:
         self._next_telemetry_s = 0.0
         self._last_state = self.agent.state
         self._restore_params()
+        self._restore_signing()
         self._replies.append(profile.agent_heartbeat(self.agent.state))
 
     # --- time
@@ -147,6 +206,7 @@ class Responder:
             self._replies.append(profile.agent_heartbeat(self.agent.state))
             self._next_heartbeat_s = max(self._next_heartbeat_s + profile.HEARTBEAT_PERIOD_S,
                                          now_s)
+        self.codec.tick_signing_clock(now_s)
         if now_s >= self._next_telemetry_s and self.last_telemetry is not None:
             self._next_telemetry_s = max(self._next_telemetry_s + _TELEMETRY_PERIOD_S, now_s)
             if not self.transferring and not self._telemetry:  # a set still leaving is
@@ -171,6 +231,8 @@ class Responder:
             handler = getattr(self, "_on_" + msg.get_type().lower(), None)
             if handler is not None:
                 handler(msg)
+            if msg.get_signed() and msg.get_msgId() not in ALLOWED_UNSIGNED:
+                self._save_signing()  # a replay of this write is refused after a reboot
 
     # --- bytes out
     def data_to_send(self, max_bytes: int | None = None) -> bytes:
@@ -219,6 +281,26 @@ class Responder:
                     self.agent.set_param(name, v)
                 except (ProtocolError, AdaGroundError):
                     continue
+
+    def _restore_signing(self) -> None:
+        st = self.flash.load_signing()
+        if st is None:
+            self.codec.clear_signing()
+            return
+        self.codec.setup_signing(st.key, link_id=AGENT_LINK_ID, timestamp_10us=st.timestamp_10us,
+                                 allow_unsigned=ALLOWED_UNSIGNED.__contains__,
+                                 streams=st.streams)
+
+    def _save_signing(self) -> None:
+        key = self.codec.mav.signing.secret_key
+        if key is not None:
+            self.flash.save_signing(SigningState(bytes(key), self.codec.signing_timestamp,
+                                                 self.codec.signing_streams()))
+
+    @property
+    def signing(self) -> bool:
+        """True once a key is installed."""
+        return self.codec.signing
 
     def _for_us(self, msg: mavlink.MAVLink_message) -> bool:
         return msg.target_system in (0, profile.AGENT_SYSID) and \
@@ -308,11 +390,34 @@ class Responder:
         self._replies.append(profile.autopilot_version(self.build, self.uid))
 
     def _reboot(self) -> None:
+        self._save_signing()
         self.agent.reboot()
         self._requests.clear()
         self._frames = None
         self._restore_params()
+        self._restore_signing()
         self._replies.append(profile.agent_heartbeat(self.agent.state))
+
+    # --- signing
+    def _on_setup_signing(self, msg: mavlink.MAVLink_message) -> None:
+        """Install, replace (signed with the current key) or, with an all-zero key,
+        remove the key; refused while armed or diving."""
+        if not self._for_us(msg):
+            return
+        if self.agent.state in (DiveState.ARMED, DiveState.DIVING, DiveState.SURFACING):
+            self._status("signing set-up refused while armed or diving")
+            return
+        key = bytes(msg.secret_key)
+        if key == bytes(32):
+            self.codec.clear_signing()
+            self.flash.save_signing(None)
+            self._status("signing disabled", mavlink.MAV_SEVERITY_INFO)
+            return
+        ts = max(int(msg.initial_timestamp), self.codec.signing_timestamp)
+        self.codec.setup_signing(key, link_id=AGENT_LINK_ID, timestamp_10us=ts,
+                                 allow_unsigned=ALLOWED_UNSIGNED.__contains__)
+        self._save_signing()
+        self._status("signing key installed", mavlink.MAV_SEVERITY_INFO)
 
     # --- logs
     def _on_log_request_list(self, msg: mavlink.MAVLink_message) -> None:

@@ -9,6 +9,9 @@ Rules:
   HEARTBEAT_PERIOD_S. ``now_s`` is any monotonic clock (wall clock in the station).
 - Only frames from the agent (system 1, component 1) become events; the link
   statistics count every frame.
+- Signing: ``setup_signing(key, timestamp_10us)`` (the caller reads the wall clock):
+  from then on every frame is signed and only frames signed with ``key`` are accepted
+  (pymavlink checks; the signing clock runs with ``tick``'s ``now_s``).
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ class Session:
         self.armed = False
         self.heartbeats = 0
         self.telemetry: dict[str, float] = {}
+        self.retries = 0  # requests sent again by the ops (shown by `connect`)
 
     # --- bytes in / events out
     def receive_data(self, data: bytes) -> None:
@@ -91,8 +95,19 @@ class Session:
         self._out.clear()
         return out
 
+    def setup_signing(self, key: bytes, timestamp_10us: int) -> None:
+        """Sign everything from now on with ``key`` and accept only frames signed with it.
+        ``timestamp_10us``: 10 us units since 2015-01-01 (MAVLink's signing clock)."""
+        self.codec.setup_signing(key, timestamp_10us=timestamp_10us)
+
+    @property
+    def signing(self) -> bool:
+        """True when this session signs."""
+        return self.codec.signing
+
     def tick(self, now_s: float) -> None:
         """Queue a HEARTBEAT when one is due (first call sends one at once)."""
+        self.codec.tick_signing_clock(now_s)
         if self._next_heartbeat_s is None or now_s >= self._next_heartbeat_s:
             self.send(profile.ground_heartbeat())
             self._next_heartbeat_s = now_s + profile.HEARTBEAT_PERIOD_S
@@ -142,6 +157,12 @@ class Session:
     def log_request_end(self) -> None:
         """LOG_REQUEST_END: stop any transfer (the agent resumes telemetry)."""
         self.send(mavlink.MAVLink_log_request_end_message(*self.target))
+
+    def setup_agent_signing(self, key: bytes, timestamp_10us: int) -> None:
+        """SETUP_SIGNING: install ``key`` on the agent (all zeros: remove it). Sent in
+        the clear (signed with the current key if this session signs): wired links only."""
+        self.send(mavlink.MAVLink_setup_signing_message(*self.target, list(key),
+                                                        timestamp_10us))
 
     def log_erase(self) -> None:
         """LOG_ERASE (MAVLink gives no acknowledgement: list again to confirm)."""
