@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 from rich.live import Live
 
-from ada_ground.cli._link import BaudOpt, TimeoutOpt, connected
+from ada_ground.cli._link import BaudOpt, KeyOpt, TimeoutOpt, connected
 from ada_ground.station import params as param_ops
 from ada_ground.station.link import Link
 from ada_ground.station.live import RerunSink, TlogWriter, render
@@ -34,13 +34,13 @@ def connect(
     name: Annotated[str, typer.Option(help="trial name in Rerun entity paths")] = "",
     duration: Annotated[float, typer.Option(
         help="stop after this many seconds (0: until Ctrl-C)")] = 0.0,
-    baud: int = BaudOpt, timeout: float = TimeoutOpt,
+    baud: int = BaudOpt, timeout: float = TimeoutOpt, key: str | None = KeyOpt,
 ) -> None:
     """Identity, dive state, depth, setpoint, error, sigma, d_hat, membrane angles, pressure,
     temperature and link statistics, refreshed live."""
     tlog = TlogWriter(record) if record is not None else None
     try:
-        with connected(port, baud, timeout, record=tlog is not None,
+        with connected(port, baud, timeout, record=tlog is not None, key=key,
                        listeners=[tlog] if tlog is not None else []) as link:
             if rerun:
                 import rerun as rr

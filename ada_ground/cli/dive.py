@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ada_ground.cli._link import BaudOpt, PortOpt, TimeoutOpt, connected
+from ada_ground.cli._link import BaudOpt, KeyOpt, PortOpt, TimeoutOpt, connected
 from ada_ground.station import dive as ops
 from firmware_protocol.mavlink import shortest
 from firmware_protocol.telemetry import SNAPSHOT_KEYS
@@ -18,10 +18,10 @@ group = typer.Typer(help=HELP, no_args_is_help=True)
 
 @group.command("upload")
 def upload(plan: Path, port: str = PortOpt, baud: int = BaudOpt,
-           timeout: float = TimeoutOpt) -> None:
+           timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Write a plan's setpoints, profile and gains: all of them, or none."""
     values = ops.plan_parameters(str(plan))
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         result = ops.upload(link, values)
     for name, (old, new) in result.changed.items():
         typer.echo(f"{name} {shortest(old)} -> {shortest(new)}")
@@ -31,27 +31,30 @@ def upload(plan: Path, port: str = PortOpt, baud: int = BaudOpt,
 
 @group.command("start")
 def start(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt,
+          key: str | None = KeyOpt,
           wait: Annotated[float, typer.Option(
               help="seconds to wait until the agent dives")] = 0.0) -> None:
     """Arm and start the dive."""
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         ops.start(link, wait_diving_s=wait)
         state = link.session.state
     typer.echo(f"dive started (agent {state.name.lower() if state is not None else '?'})")
 
 
 @group.command("abort")
-def abort(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt) -> None:
+def abort(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt,
+          key: str | None = KeyOpt) -> None:
     """Surface now."""
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         ops.abort(link)
     typer.echo("abort sent: the agent surfaces")
 
 
 @group.command("status")
-def status(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt) -> None:
+def status(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt,
+          key: str | None = KeyOpt) -> None:
     """Dive state, identity and the latest telemetry."""
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         st = ops.status(link)
     typer.echo(f"state     {st.state.name.lower() if st.state is not None else '?'}"
                f"{' (armed)' if st.armed else ''}")

@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.progress import BarColumn, DownloadColumn, Progress, TextColumn, TransferSpeedColumn
 
-from ada_ground.cli._link import BaudOpt, TimeoutOpt, connected
+from ada_ground.cli._link import BaudOpt, KeyOpt, TimeoutOpt, connected
 from ada_ground.station import download as ops
 
 HELP = "Download the agent's logs into a log folder"
@@ -21,10 +21,10 @@ def download_logs(
         "--erase", help="erase the logs on the agent once all are verified on disk")] = False,
     resume: Annotated[bool, typer.Option(
         "--resume", help="continue a broken download into the same --out")] = False,
-    baud: int = BaudOpt, timeout: float = TimeoutOpt,
+    baud: int = BaudOpt, timeout: float = TimeoutOpt, key: str | None = KeyOpt,
 ) -> None:
     """List, download, verify and store every log; optionally erase them afterwards."""
-    with connected(port, baud, timeout) as link, Progress(
+    with connected(port, baud, timeout, key=key) as link, Progress(
             TextColumn("log {task.fields[log_id]}"), BarColumn(), DownloadColumn(),
             TransferSpeedColumn(), transient=False) as bar:
         tasks: dict[int, int] = {}

@@ -8,7 +8,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ada_ground.cli._link import BaudOpt, PortOpt, TimeoutOpt, connected
+from ada_ground.cli._link import BaudOpt, KeyOpt, PortOpt, TimeoutOpt, connected
 from ada_ground.station import dive as dive_ops
 from ada_ground.station import params as ops
 from firmware_protocol.mavlink import shortest
@@ -30,39 +30,40 @@ def _table(values: dict[str, float]) -> Table:
 
 
 @group.command("list")
-def list_(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt) -> None:
+def list_(port: str = PortOpt, baud: int = BaudOpt, timeout: float = TimeoutOpt,
+          key: str | None = KeyOpt) -> None:
     """Read every parameter from the agent."""
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         values = ops.fetch_all(link)
     Console().print(_table(values))
 
 
 @group.command("get")
 def get(name: str, port: str = PortOpt, baud: int = BaudOpt,
-        timeout: float = TimeoutOpt) -> None:
+        timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Read one parameter."""
     name = spec(name.upper()).name
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         value = ops.get(link, name)
     typer.echo(f"{name} {shortest(value)}")
 
 
 @group.command("set")
 def set_(name: str, value: float, port: str = PortOpt, baud: int = BaudOpt,
-         timeout: float = TimeoutOpt) -> None:
+         timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Set one parameter (checked against the table, confirmed by the agent's echo)."""
     p = spec(name.upper())
     p.check(value)  # before the port is even opened
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         got = ops.set_one(link, p.name, value)
     typer.echo(f"{p.name} {shortest(got)}")
 
 
 @group.command("save")
 def save(file: Path, port: str = PortOpt, baud: int = BaudOpt,
-         timeout: float = TimeoutOpt) -> None:
+         timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Write every parameter to FILE (MAVProxy/QGroundControl format)."""
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         values = ops.fetch_all(link)
     ops.write_file(file, values)
     typer.echo(f"saved {len(values)} parameters to {file}")
@@ -70,10 +71,10 @@ def save(file: Path, port: str = PortOpt, baud: int = BaudOpt,
 
 @group.command("load")
 def load(file: Path, port: str = PortOpt, baud: int = BaudOpt,
-         timeout: float = TimeoutOpt) -> None:
+         timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Set the parameters in FILE, all or none (rolled back if one fails)."""
     values = ops.read_file(file)
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         result = dive_ops.upload(link, values)
     for name, (old, new) in result.changed.items():
         typer.echo(f"{name} {shortest(old)} -> {shortest(new)}")
@@ -82,10 +83,10 @@ def load(file: Path, port: str = PortOpt, baud: int = BaudOpt,
 
 @group.command("diff")
 def diff(file: Path, port: str = PortOpt, baud: int = BaudOpt,
-         timeout: float = TimeoutOpt) -> None:
+         timeout: float = TimeoutOpt, key: str | None = KeyOpt) -> None:
     """Show the parameters whose agent value differs from FILE."""
     file_values = ops.read_file(file)
-    with connected(port, baud, timeout) as link:
+    with connected(port, baud, timeout, key=key) as link:
         values = ops.fetch_all(link)
     diffs = ops.diff(values, file_values)
     for d in diffs:

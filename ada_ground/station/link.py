@@ -96,9 +96,16 @@ class Link:
         self.last_heartbeat_s: float | None = None
 
     @classmethod
-    def open(cls, url: str, *, baud: int = DEFAULT_BAUD, record: bool = False) -> Link:
-        """Open ``url`` and wrap it."""
-        return cls(open_port(url, baud=baud), name=url, session=Session(record=record))
+    def open(cls, url: str, *, baud: int = DEFAULT_BAUD, record: bool = False,
+             key: bytes | None = None) -> Link:
+        """Open ``url`` and wrap it; with ``key`` every frame is signed and only frames
+        signed with it are accepted (SPEC.md "Signing")."""
+        session = Session(record=record)
+        if key is not None:
+            from ada_ground.station.keys import signing_timestamp_now
+
+            session.setup_signing(key, signing_timestamp_now())
+        return cls(open_port(url, baud=baud), name=url, session=session)
 
     def close(self) -> None:
         """Close the port."""
@@ -200,6 +207,13 @@ class Link:
             return NotMavlinkError(self.name, f"{st.junk_bytes + st.bytes_received} bytes "
                                    "arrived but no MAVLink HEARTBEAT (wrong baud rate, or "
                                    "not an ADA?)")
+        if st.unsigned_rejected and self.session.signing:
+            return AgentNotAnsweringError(self.name, "the agent's frames are not signed (it "
+                                          "has no key?): install one with `ada-ground key "
+                                          "install`, or connect with --key none")
+        if st.bad_signatures:
+            return AgentNotAnsweringError(self.name, "the agent's frames are signed with "
+                                          "another key (or replayed): check --key / ADA_KEY")
         if st.frames_received:
             return AgentNotAnsweringError(self.name, "MAVLink frames arrive but none from "
                                           "ADA (system 1, component 1)")

@@ -77,6 +77,10 @@ def render(session: Session, port: str, started_s: float) -> Table:
     t.add_row("link", f"{st.frames_received} frames", f"{st.bytes_received / up_s:.0f} B/s")
     t.add_row("errors", f"{st.crc_errors} CRC, {st.seq_gaps} gaps",
               f"{st.frames_lost} lost, {st.junk_bytes} junk bytes")
+    t.add_row("retries", f"{session.retries}", "requests sent again")
+    t.add_row("signing", "on" if session.signing else "off",
+              f"{st.bad_signatures} bad, {st.unsigned_rejected} unsigned refused"
+              if session.signing else "")
     return t
 
 

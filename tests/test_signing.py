@@ -1,0 +1,323 @@
+"""MAVLink 2 signing (SPEC.md "Signing"): a keyed agent takes only signed writes and
+commands, refuses replays and other keys, keeps its key across reboots; the key file
+and `key install` from the CLI; the key never shows up in any output."""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import sys
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from ada_ground.link import ops
+from ada_ground.link.codec import Codec
+from ada_ground.link.events import ParamReceived
+from ada_ground.link.pair import SessionPair
+from ada_ground.link.responder import ParamFlash, Responder
+from ada_ground.link.runner import AgentRunner
+from ada_ground.link.serve import Server
+from ada_ground.link.session import Session
+from ada_ground.link.simagent import SimOptions, make_responder
+from ada_ground.sim.agent import SimAgent
+from ada_ground.station import keys
+from firmware_protocol import mavlink as profile
+from firmware_protocol.dive import DiveState
+from firmware_protocol.mavlink import Command
+
+KEY = bytes(range(1, 33))
+OTHER_KEY = bytes(range(101, 133))
+T0 = 400_000_000_000  # a signing clock value (10 us units), as the ground would send
+
+
+def keyed_pair(flash: ParamFlash | None = None, fault=None) -> SessionPair:
+    """Ground and agent cores, the key installed by SETUP_SIGNING and the ground signing."""
+    agent = SimAgent({"DIVE_DURATION": 6.0}, seed=1)
+    pair = SessionPair(Session(), Responder(agent, flash=flash, build="paper", uid=7), fault)
+    pair.run(0.1)
+    pair.ground.setup_signing(KEY, T0)
+    pair.ground.setup_agent_signing(KEY, T0)
+    pair.run(0.2)
+    assert pair.agent.signing
+    return pair
+
+
+def lam(pair: SessionPair) -> float:
+    return pair.agent.agent.params["CTRL_LAMBDA"]
+
+
+def echoes(events) -> list[ParamReceived]:
+    return [e for e in events if isinstance(e, ParamReceived)]
+
+
+def stranger(key: bytes | None = None, timestamp_10us: int = T0 + 10**9) -> Codec:
+    """Another ground station (same system and component ids), with or without a key."""
+    c = Codec(profile.GROUND_SYSID, profile.GROUND_COMPID)
+    if key is not None:
+        c.setup_signing(key, timestamp_10us=timestamp_10us)
+    return c
+
+
+def test_a_correctly_signed_param_set_works_and_the_agent_signs_its_answers():
+    pair = keyed_pair()
+    op = pair.run_op(ops.ParamWrite(pair.ground, "CTRL_LAMBDA", 1.5))
+    assert op.done, op.error
+    assert lam(pair) == pytest.approx(1.5)
+    down = pair.agent.data_to_send() or pair.agent.codec.pack(profile.ground_heartbeat())
+    assert down[2] & mavlink.MAVLINK_IFLAG_SIGNED  # the agent's frames are signed too
+
+
+def test_an_unsigned_param_set_is_ignored_but_unsigned_reads_are_answered():
+    pair = keyed_pair()
+    pair.agent.receive_data(stranger().pack(profile.param_set("CTRL_LAMBDA", 2.0)))
+    assert echoes(pair.run(0.3)) == [] and lam(pair) == pytest.approx(0.8)
+    assert pair.agent.stats.unsigned_rejected == 1
+    pair.agent.receive_data(stranger().pack(
+        mavlink.MAVLink_param_request_read_message(1, 1, b"CTRL_LAMBDA", -1)))
+    assert [e.name for e in echoes(pair.run(0.3))] == ["CTRL_LAMBDA"]
+
+
+@pytest.mark.parametrize("msg", [
+    mavlink.MAVLink_command_long_message(1, 1, Command.ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0),
+    mavlink.MAVLink_command_long_message(1, 1, Command.REBOOT, 0, 1, 0, 0, 0, 0, 0, 0),
+    mavlink.MAVLink_log_erase_message(1, 1),
+    mavlink.MAVLink_setup_signing_message(1, 1, list(OTHER_KEY), T0 + 10**9),
+    mavlink.MAVLink_setup_signing_message(1, 1, [0] * 32, T0 + 10**9),
+], ids=["arm", "reboot", "log-erase", "re-key", "un-key"])
+def test_unsigned_commands_erase_and_key_changes_are_ignored(msg):
+    pair = keyed_pair()
+    boots = pair.agent.agent.state
+    pair.agent.receive_data(stranger().pack(msg))
+    pair.run(0.3)
+    assert pair.agent.agent.state == boots == DiveState.IDLE
+    assert pair.agent.signing
+    assert pair.agent.codec.mav.signing.secret_key == KEY
+    assert pair.run_op(ops.ParamRead(pair.ground, "CTRL_LAMBDA")).done  # still our key
+
+
+def test_a_replayed_signed_param_set_is_ignored():
+    pair = keyed_pair()
+    pair.ground.set_param("CTRL_LAMBDA", 1.1)
+    recorded = pair.ground.data_to_send()  # what an eavesdropper records
+    pair.agent.receive_data(recorded)
+    assert lam(pair) == pytest.approx(1.1)
+    assert pair.run_op(ops.ParamWrite(pair.ground, "CTRL_LAMBDA", 1.9)).done
+    pair.agent.receive_data(recorded)  # played back later
+    pair.run(0.2)
+    assert lam(pair) == pytest.approx(1.9)
+    assert pair.agent.stats.bad_signatures >= 1
+
+
+@pytest.mark.parametrize("key", [OTHER_KEY, KEY[:31] + b"\x00"], ids=["other", "one-byte-off"])
+def test_a_param_set_signed_with_another_key_is_ignored(key):
+    pair = keyed_pair()
+    pair.agent.receive_data(stranger(key).pack(profile.param_set("CTRL_LAMBDA", 2.0)))
+    assert echoes(pair.run(0.3)) == [] and lam(pair) == pytest.approx(0.8)
+    assert pair.agent.stats.bad_signatures == 1
+
+
+def test_a_corrupted_signature_timestamp_does_not_lock_the_stream_out():
+    """The CRC does not cover the signature block; a bit flip in its timestamp must not
+    make later (lower) timestamps look like replays."""
+    pair = keyed_pair()
+    pair.ground.set_param("CTRL_LAMBDA", 1.3)
+    frame = bytearray(pair.ground.data_to_send())
+    frame[-7] ^= 0x80  # the top byte of the 48-bit timestamp
+    pair.agent.receive_data(bytes(frame))
+    assert lam(pair) == pytest.approx(0.8)
+    assert pair.run_op(ops.ParamWrite(pair.ground, "CTRL_LAMBDA", 1.4)).done
+
+
+def test_the_ground_ignores_unsigned_frames_from_a_spoofed_agent():
+    pair = keyed_pair()
+    fake = Codec(profile.AGENT_SYSID, profile.AGENT_COMPID)
+    op = ops.ParamWrite(pair.ground, "CTRL_LAMBDA", 3.0, attempts=1)
+    op.start(pair.now_s)
+    pair.ground.data_to_send()  # the real agent never hears it
+    pair.ground.receive_data(fake.pack(profile.param_value("CTRL_LAMBDA", 3.0)))
+    for ev in pair.ground.events():
+        op.handle(ev)
+    assert not op.done and pair.ground.stats.unsigned_rejected == 1
+
+
+def test_the_key_and_the_replay_guard_survive_a_reboot_and_a_new_process(tmp_path):
+    flash = ParamFlash(tmp_path / "flash.json")
+    pair = keyed_pair(flash=flash)
+    pair.ground.set_param("CTRL_LAMBDA", 1.2)
+    recorded = pair.ground.data_to_send()
+    pair.agent.receive_data(recorded)
+    assert pair.run_op(ops.ParamWrite(pair.ground, "CTRL_LAMBDA", 1.7)).done
+    assert pair.run_op(ops.CommandOp(pair.ground, Command.REBOOT, 1)).done
+    pair.run(0.5)
+    assert pair.agent.signing and lam(pair) == pytest.approx(1.7)
+    pair.agent.receive_data(recorded)  # replay after the reboot
+    assert lam(pair) == pytest.approx(1.7)
+    assert stat.S_IMODE(os.stat(tmp_path / "flash.json").st_mode) == 0o600
+    saved = flash.load_signing()
+    assert saved is not None and saved.key == KEY and saved.timestamp_10us > T0
+    assert repr(KEY) not in repr(saved) and "key=" not in repr(saved)  # no key in repr
+    fresh = Responder(SimAgent(seed=2), flash=ParamFlash(tmp_path / "flash.json"))
+    assert fresh.signing
+    fresh.receive_data(recorded)  # and after a power cycle
+    assert fresh.agent.params["CTRL_LAMBDA"] == pytest.approx(1.7)
+    fresh.receive_data(stranger().pack(profile.param_set("CTRL_LAMBDA", 2.5)))
+    assert fresh.agent.params["CTRL_LAMBDA"] == pytest.approx(1.7)
+    pair2 = SessionPair(Session(), fresh)
+    pair2.ground.setup_signing(KEY, keys.signing_timestamp_now())
+    assert pair2.run_op(ops.ParamWrite(pair2.ground, "CTRL_LAMBDA", 0.9)).done
+
+
+def test_a_signed_all_zero_key_removes_signing(tmp_path):
+    flash = ParamFlash(tmp_path / "flash.json")
+    pair = keyed_pair(flash=flash)
+    pair.ground.setup_agent_signing(bytes(32), 0)
+    pair.run(0.2)
+    assert not pair.agent.signing and flash.load_signing() is None
+    pair.agent.receive_data(stranger().pack(profile.param_set("CTRL_LAMBDA", 2.0)))
+    assert lam(pair) == pytest.approx(2.0)
+
+
+def test_key_set_up_is_refused_while_armed():
+    pair = SessionPair(Session(), Responder(SimAgent(seed=1), build="paper", uid=7))
+    assert pair.run_op(ops.CommandOp(pair.ground, Command.ARM_DISARM, 1)).done
+    pair.ground.setup_agent_signing(KEY, T0)
+    pair.run(0.2)
+    assert not pair.agent.signing
+
+
+# --- key files ------------------------------------------------------------------------
+def test_generate_writes_32_random_bytes_mode_0600_whatever_the_umask(tmp_path):
+    old = os.umask(0)
+    try:
+        path = keys.generate_key_file(tmp_path / "sub" / "k.key")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o600 and len(path.read_bytes()) == 32
+    assert keys.load_key(path) == path.read_bytes()
+    assert keys.generate_key_file(tmp_path / "k2.key").read_bytes() != path.read_bytes()
+    assert sorted(p.name for p in path.parent.iterdir()) == ["k.key"]  # no temporary left
+    before = path.read_bytes()
+    with pytest.raises(keys.KeyFileError, match="already exists; not overwritten"):
+        keys.generate_key_file(path)
+    assert path.read_bytes() == before
+
+
+def test_a_key_file_others_can_read_or_of_the_wrong_size_is_refused(tmp_path):
+    p = tmp_path / "k.key"
+    p.write_bytes(KEY)
+    p.chmod(0o644)
+    with pytest.raises(keys.KeyFileError, match="too open") as exc:
+        keys.load_key(p)
+    assert KEY.hex() not in str(exc.value)
+    p.chmod(0o600)
+    p.write_bytes(KEY[:20])
+    with pytest.raises(keys.KeyFileError, match="holds 20 bytes"):
+        keys.load_key(p)
+
+
+# --- the CLI over a real port -----------------------------------------------------------
+def cli(capsys, *args: str) -> tuple[int, str, str]:
+    from ada_ground.cli.main import main
+
+    old = sys.argv
+    sys.argv = ["ada-ground", *args]
+    try:
+        main()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = old
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture()
+def home(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+    monkeypatch.delenv("ADA_KEY", raising=False)
+    return tmp_path
+
+
+@pytest.mark.skipif(os.name != "posix", reason="pseudo-terminals are POSIX")
+def test_key_generate_and_install_over_a_pty_then_only_signed_writes_work(capsys, home):
+    flash = home / "agent-flash.json"
+    code, out, err = cli(capsys, "key", "generate")
+    key_path = keys.default_key_path()
+    assert code == 0 and str(key_path) in out, err
+    assert stat.S_IMODE(key_path.stat().st_mode) == 0o600
+    assert cli(capsys, "key", "generate")[0] == 2  # never overwritten
+    secret = key_path.read_bytes()
+    runner = AgentRunner(make_responder(SimOptions(seed=3, flash=str(flash))), speed=20,
+                         baud=0)
+    server = Server(runner, pty=True).start()
+    outputs = []
+    try:
+        pty = server.pty_path
+        code, out, err = cli(capsys, "key", "install", "--port", pty)
+        outputs += [out, err]
+        assert code == 0 and "installed" in out, err
+        assert runner.responder.signing
+        # the default key file is used from now on
+        code, out, err = cli(capsys, "params", "set", "PROF_DEPTH", "0.3", "--port", pty)
+        outputs += [out, err]
+        assert code == 0 and out == "PROF_DEPTH 0.3\n", err
+        code, out, err = cli(capsys, "params", "set", "PROF_DEPTH", "0.4", "--port", pty,
+                             "--key", "none")
+        outputs += [out, err]
+        assert code == 2 and "not confirmed" in err
+        assert runner.responder.agent.params["PROF_DEPTH"] == pytest.approx(0.3)
+        wrong = home / "wrong.key"
+        keys.generate_key_file(wrong)
+        code, out, err = cli(capsys, "params", "get", "PROF_DEPTH", "--port", pty,
+                             "--key", str(wrong), "--timeout", "1.5")
+        outputs += [out, err]
+        assert code == 2 and "another key" in err
+        tlog = home / "live.tlog"
+        code, out, err = cli(capsys, "connect", pty, "--duration", "1", "--record", str(tlog))
+        outputs += [out, err]
+        assert code == 0 and "signing" in out
+        blobs = [tlog.read_bytes()]
+    finally:
+        server.stop()
+    text = "\n".join(outputs)
+    for form in (secret.hex(), secret.hex().upper(), repr(secret)):
+        assert form not in text
+    assert all(secret not in b and secret.hex().encode() not in b for b in blobs)
+    assert json.loads(flash.read_text())["signing"]["key"] == secret.hex()  # the agent's own
+
+
+def test_key_install_over_sim_serve_tcp_and_a_download_keeps_the_key_out_of_meta(
+        capsys, home):
+    key_path = home / "ada.key"
+    assert cli(capsys, "key", "generate", "--out", str(key_path))[0] == 0
+    secret = key_path.read_bytes()
+    runner = AgentRunner(make_responder(SimOptions(seed=5)), speed=40, baud=0)
+    server = Server(runner, tcp=("127.0.0.1", 0)).start()
+    host, port = server.tcp_address
+    url = f"socket://{host}:{port}"
+    try:
+        code, out, err = cli(capsys, "key", "install", "--port", url, "--key", str(key_path))
+        assert code == 0, err
+        code, out, err = cli(capsys, "dive", "upload", "plans/hold.toml", "--port", url,
+                             "--key", str(key_path))
+        assert code == 0, err
+        from ada_ground.station.link import Link
+        from tests._ground import dive_and_surface
+
+        with Link.open(url, key=secret) as link:
+            link.connect()
+            dive_and_surface(link, 3.0)
+        out_dir = home / "dive"
+        code, out2, err2 = cli(capsys, "download-logs", url, "--out", str(out_dir),
+                               "--key", str(key_path))
+        assert code == 0, err2
+    finally:
+        server.stop()
+    for f in out_dir.iterdir():
+        data = f.read_bytes()
+        assert secret not in data and secret.hex().encode() not in data, f.name
+    for text in (out, err, out2, err2):
+        assert secret.hex() not in text
