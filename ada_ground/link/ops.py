@@ -3,9 +3,12 @@
 Each operation is a small state machine with the same three calls:
 ``start(now_s)`` queues its first request, ``handle(event)`` takes every session event,
 ``tick(now_s)`` re-requests what is missing after a silence or gives up. ``done`` says
-it finished, ``error`` (a one-line reason) that it failed. Whoever pumps the bytes (the
-station over a pyserial port, or :class:`ada_ground.link.pair.SessionPair` in tests)
-drives them; the clock is the caller's.
+it finished, ``error`` (a one-line reason) that it failed. The multi-frame reads
+(ParamFetch, LogList, LogDownload) give up after ``max_retries`` re-request rounds in a
+row that brought nothing new (``stalls``), so a slow but working link is never cut off
+while a dead one is given up in bounded time; the caller's timeout bounds the total.
+Whoever pumps the bytes (the station over a pyserial port, or
+:class:`ada_ground.link.pair.SessionPair` in tests) drives them; the clock is the caller's.
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ class Op:
         self.session = session
         self.done = False
         self.error: str | None = None
-        self.retries = 0
+        self.retries = 0  # requests sent again
+        self.stalls = 0  # re-request rounds in a row that brought nothing new
         self.last_status: str | None = None
 
     @property
@@ -85,8 +89,9 @@ class ParamFetch(Op):
         if not isinstance(event, ParamReceived) or event.index < 0:
             return
         self.count = event.count
-        if 0 <= event.index < event.count:
+        if 0 <= event.index < event.count and event.index not in self.values:
             self.values[event.index] = (event.name, event.value)
+            self.stalls = 0
         self._last_rx_s = self._now_s
         if len(self.values) == self.count:
             self.done = True
@@ -100,11 +105,12 @@ class ParamFetch(Op):
         self._now_s = now_s
         if self.finished or now_s - self._last_rx_s < self.silence_s:
             return
-        if self.retries >= self.max_retries:
+        if self.stalls >= self.max_retries:
             self._fail(f"parameter list incomplete: {len(self.missing())} missing "
-                       f"after {self.retries} retries")
+                       f"after {self.stalls} re-requests without an answer")
             return
         self.retries += 1
+        self.stalls += 1
         self.session.retries += 1
         self._last_rx_s = now_s
         if self.count is None:
@@ -231,7 +237,7 @@ class LogList(Op):
     """LOG_REQUEST_LIST until every LOG_ENTRY arrived (re-asked after a silence)."""
 
     def __init__(self, session: Session, *, silence_s: float = 0.5,
-                 max_retries: int = 5) -> None:
+                 max_retries: int = 10) -> None:
         super().__init__(session)
         self.silence_s = silence_s
         self.max_retries = max_retries
@@ -253,6 +259,8 @@ class LogList(Op):
                 self._fail(f"log {event.log_id} claims {event.size_bytes} bytes "
                            f"(at most {MAX_LOG_BYTES} allowed)")
                 return
+            if event.log_id not in self.entries:
+                self.stalls = 0
             self.entries[event.log_id] = LogInfo(event.log_id, event.size_bytes,
                                                  event.time_utc)
         if len(self.entries) >= event.num_logs:
@@ -261,10 +269,11 @@ class LogList(Op):
     def tick(self, now_s: float) -> None:
         if self.finished or now_s - self._last_s < self.silence_s:
             return
-        if self.retries >= self.max_retries:
+        if self.stalls >= self.max_retries:
             self._fail(f"log list: no complete answer after {self.retries} retries")
             return
         self.retries += 1
+        self.stalls += 1
         self.session.retries += 1
         self._last_s = now_s
         self.session.request_log_list()
@@ -337,7 +346,10 @@ class LogTransfer:
 
 class LogDownload(Op):
     """LOG_REQUEST_DATA for a whole log; after ``silence_s`` without LOG_DATA, ask again
-    for the missing slots (first the runs, one request each); LOG_REQUEST_END at the end."""
+    for the missing slots: the first ``max_ranges`` runs, one request each, and when
+    they hold fewer than ``max_ranges`` slots the same runs again up to ``max_ranges``
+    requests (the last few slots of a bad link get several chances a round);
+    LOG_REQUEST_END at the end."""
 
     def __init__(self, session: Session, transfer: LogTransfer, *, silence_s: float = 0.3,
                  max_retries: int = 20, max_ranges: int = 8) -> None:
@@ -359,7 +371,10 @@ class LogDownload(Op):
         self._request()
 
     def _request(self) -> None:
-        for first, count in self.t.missing_runs(self.max_ranges):
+        runs = self.t.missing_runs(self.max_ranges)
+        if runs and sum(c for _, c in runs) < self.max_ranges:
+            runs = [runs[i % len(runs)] for i in range(self.max_ranges)]
+        for first, count in runs:
             ofs = first * SLOT
             n = min(count * SLOT, self.t.size_bytes - ofs)
             self.session.request_log_data(self.t.log_id, ofs, n)
@@ -376,6 +391,8 @@ class LogDownload(Op):
         if rem or want <= 0 or len(event.data) != want:
             self.bad_frames += 1  # not on a slot boundary, past the end, or short
             return
+        if slot not in self.t.slots:
+            self.stalls = 0
         self.t.slots[slot] = event.data
         if self.t.complete:
             self._finish()
@@ -388,12 +405,14 @@ class LogDownload(Op):
         self._now_s = now_s
         if self.finished or now_s - self._last_rx_s < self.silence_s:
             return
-        if self.retries >= self.max_retries:
+        if self.stalls >= self.max_retries:
             self.session.log_request_end()
             self._fail(f"log {self.t.log_id}: {self.t.n_slots - len(self.t.slots)} of "
-                       f"{self.t.n_slots} slots missing after {self.retries} retries")
+                       f"{self.t.n_slots} slots missing after {self.stalls} re-requests "
+                       "without a new slot")
             return
         self.retries += 1
+        self.stalls += 1
         self.session.retries += 1
         self._last_rx_s = now_s
         self._request()

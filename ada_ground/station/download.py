@@ -200,7 +200,9 @@ def download_logs(link: Link, out_dir: str | os.PathLike[str], *, erase: bool = 
              "resumed_bytes": sum(resumed.values()), "formats": formats, **ops_stats,
              "link": {"frames_received": st.frames_received, "crc_errors": st.crc_errors,
                       "seq_gaps": st.seq_gaps, "frames_lost": st.frames_lost,
-                      "junk_bytes": st.junk_bytes}}
+                      "junk_bytes": st.junk_bytes, "bad_signatures": st.bad_signatures,
+                      "unsigned_rejected": st.unsigned_rejected,
+                      "retries": link.session.retries, "signed": link.session.signing}}
     meta = _meta(link, params, stats)
     try:
         write_log_folder(out, images_by_name, frames, meta)

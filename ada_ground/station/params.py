@@ -52,11 +52,18 @@ def refuse_while_diving(link: Link, what: str) -> None:
 
 def set_one(link: Link, name: str, value: float, *, timeout_s: float = 1.0,
             attempts: int = 3) -> float:
-    """Set and confirm by the echo (float32 compare, 3 sends of ~1 s); returns the value.
-    ParamError before anything is sent if the table refuses ``value``."""
+    """Set, confirm by the echo (float32 compare, 3 sends of ~1 s), then read back: done
+    only when the value read back equals ``value``, else ParamSetError. Returns the
+    value. ParamError before anything is sent if the table refuses ``value``."""
     refuse_while_diving(link, f"setting {name}")
     op = ParamWrite(link.session, name, value, timeout_s=timeout_s, attempts=attempts)
     link.run(op, timeout_s * attempts + 2.0, error=ParamSetError)
+    read = ParamRead(link.session, name, timeout_s=timeout_s, attempts=attempts)
+    link.run(read, timeout_s * attempts + 2.0, error=ParamSetError)
+    assert isinstance(read, ParamRead) and read.value is not None
+    if not float32_equal(read.value, op.value):
+        raise ParamSetError(link.name, f"parameter {name}: the agent echoed "
+                            f"{shortest(op.value)} but reads back {shortest(read.value)}")
     return nice(op.value)
 
 
