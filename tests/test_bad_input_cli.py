@@ -34,6 +34,8 @@ def bad(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (d / "ramtrunc.bin").write_bytes(ramlog.encode(ramlog.from_values([0.1] * 100,
                                                                       [0] * 100))[:-5])
     (d / "dump.txt").write_text("garbage\n" * 20)
+    (d / "short.key").write_bytes(bytes(10))
+    (d / "short.key").chmod(0o600)
     (d / "badfolder").mkdir()
     (d / "badfolder" / "meta.json").write_text('{"source": "sim"}')
     return d
@@ -70,6 +72,13 @@ CASES = [
     (["connect", "nosuch://x"], "protocol 'nosuch' not known"),
     (["connect", "sim://?speed=20&faults=corrupt=2"],
      "fault spec: corrupt: '2' is not a number in [0, 1]"),
+    (["sim", "run", "--plan", f"{PLANS}/hold.toml", "--trials", "1", "--out", "/dev/null/x"],
+     "/dev/null/x/trial-000: cannot prepare folder: Not a directory"),
+    (["key", "install", "--key", "{d}/short.key", "--port", "sim://?speed=20"],
+     "holds 10 bytes, not a 32-byte key"),
+    pytest.param(["demo", "--out", "/dev/null/x"], "/dev/null/x",
+                 marks=pytest.mark.xfail(strict=True, raises=NotADirectoryError,
+                                         reason="F4: demo lets NotADirectoryError out")),
     pytest.param(["sim", "run", "--plan", "{d}/notutf8.toml"], "notutf8.toml",
                  marks=pytest.mark.xfail(strict=True, raises=UnicodeDecodeError,
                                          reason="F2: load_plan lets UnicodeDecodeError out")),
@@ -83,7 +92,7 @@ def test_bad_input_is_one_line_exit_2_nothing_written(
 ) -> None:
     out = tmp_path / "out"
     argv = [a.format(d=bad) for a in argv]
-    if argv[0] in ("analyse", "sim") and argv[1] in ("report", "run"):
+    if argv[0] in ("analyse", "sim") and argv[1] in ("report", "run") and "--out" not in argv:
         argv += ["--out", str(out)]
     code, err = run_cli(argv, capsys, monkeypatch)
     lines = [ln for ln in err.splitlines() if ln.strip()]
