@@ -75,3 +75,30 @@ def dive_and_surface(link: Link, duration_s: float = 6.0, timeout_s: float = 20.
     params.set_one(link, "DIVE_DURATION", duration_s)
     dive_ops.start(link)
     dive_ops.wait_for_state(link, DiveState.SURFACED, timeout_s)
+
+
+_DIVED: dict[tuple[str, float], object] = {}
+
+
+def dived_agent(personality: str = "paper", duration_s: float = 20.0):
+    """A SimAgent that has dived and surfaced (cores over SessionPair, simulated time);
+    a fresh copy each call, so every run starts alike."""
+    import copy
+
+    from ada_ground.link import ops
+    from ada_ground.link.pair import SessionPair
+    from ada_ground.link.responder import Responder
+    from ada_ground.link.session import Session
+    from ada_ground.sim.agent import SimAgent
+    from firmware_protocol.mavlink import Command
+
+    key = (personality, duration_s)
+    if key not in _DIVED:
+        agent = SimAgent({"DIVE_DURATION": duration_s}, personality=personality, seed=3)
+        pair = SessionPair(Session(), Responder(agent, build="paper", uid=7))
+        for c in ((Command.ARM_DISARM, 1), (Command.START_DIVE,)):
+            assert pair.run_op(ops.CommandOp(pair.ground, *c)).done
+        assert pair.run_until(lambda: pair.ground.state == DiveState.SURFACED,
+                              duration_s + 30)
+        _DIVED[key] = agent
+    return copy.deepcopy(_DIVED[key])

@@ -8,8 +8,6 @@ figure a real subprocess. Each test prints one ``FIGURE`` line (``pytest -s``).
 
 from __future__ import annotations
 
-import copy
-import functools
 import hashlib
 import json
 import os
@@ -37,9 +35,8 @@ from ada_ground.sim.agent import SimAgent
 from ada_ground.station import download
 from ada_ground.station.link import Link
 from firmware_protocol import logfolder as lf
-from firmware_protocol.dive import DiveState
-from firmware_protocol.mavlink import Command, float32_equal
-from tests._ground import dive_and_surface
+from firmware_protocol.mavlink import float32_equal
+from tests._ground import dive_and_surface, dived_agent
 from tests.test_signing import cli
 
 RATES = "corrupt=0.01,frame_drop=0.05"  # 1 % of bytes corrupted, 5 % of frames lost
@@ -52,19 +49,9 @@ def figure(text: str) -> None:
 
 
 # --- cores over the faulty in-memory wire ------------------------------------------------
-@functools.cache
-def _dived(personality: str, duration_s: float) -> SimAgent:
-    agent = SimAgent({"DIVE_DURATION": duration_s}, personality=personality, seed=3)
-    pair = SessionPair(Session(), Responder(agent, build="paper", uid=7))
-    for c in ((Command.ARM_DISARM, 1), (Command.START_DIVE,)):
-        assert pair.run_op(ops.CommandOp(pair.ground, *c)).done
-    assert pair.run_until(lambda: pair.ground.state == DiveState.SURFACED, duration_s + 30)
-    return agent
-
-
 def faulty_pair(personality: str, seed: int, duration_s: float = 20.0) -> SessionPair:
     """A dived agent (a copy, so every run starts alike) behind the faulty wire."""
-    agent = copy.deepcopy(_dived(personality, duration_s))
+    agent = dived_agent(personality, duration_s)
     return SessionPair(Session(), Responder(agent, build="paper", uid=7),
                        WireFaults(f"{RATES},seed={seed}"))
 

@@ -388,6 +388,12 @@ class LogDownload(Op):
         self.frames += 1
         slot, rem = divmod(event.ofs, SLOT)
         want = min(SLOT, self.t.size_bytes - event.ofs)
+        if not event.data and 0 <= event.ofs < self.t.size_bytes and not rem:
+            self.session.log_request_end()  # the agent says the log ends here
+            self._fail(f"log {self.t.log_id} ends at byte {event.ofs}, before the "
+                       f"{self.t.size_bytes} bytes LOG_ENTRY gave (did it change during "
+                       "the download?)")
+            return
         if rem or want <= 0 or len(event.data) != want:
             self.bad_frames += 1  # not on a slot boundary, past the end, or short
             return
@@ -407,9 +413,11 @@ class LogDownload(Op):
             return
         if self.stalls >= self.max_retries:
             self.session.log_request_end()
+            bad = (f"; {self.bad_frames} LOG_DATA had a wrong length or offset"
+                   if self.bad_frames else "")
             self._fail(f"log {self.t.log_id}: {self.t.n_slots - len(self.t.slots)} of "
                        f"{self.t.n_slots} slots missing after {self.stalls} re-requests "
-                       "without a new slot")
+                       f"without a new slot{bad}")
             return
         self.retries += 1
         self.stalls += 1

@@ -155,7 +155,7 @@ def download_logs(link: Link, out_dir: str | os.PathLike[str], *, erase: bool = 
     refuse_while_diving(link, "log download")
     t0 = time.monotonic()
     params = fetch_all(link)
-    listing = link.run(LogList(link.session), 10.0)
+    listing = link.run(LogList(link.session), 10.0, error=DownloadError)
     assert isinstance(listing, LogList)
     infos = listing.result()
     if not infos:
@@ -191,6 +191,7 @@ def download_logs(link: Link, out_dir: str | os.PathLike[str], *, erase: bool = 
         state.save()  # whatever arrived survives a broken link or Ctrl-C
         raise
     state.save()
+    _same_listing(link, infos)
     elapsed = time.monotonic() - t0
     images_by_name, frames, formats = _verify(link, images, infos, params)
     st = link.session.stats
@@ -218,6 +219,20 @@ def download_logs(link: Link, out_dir: str | os.PathLike[str], *, erase: bool = 
         erase_logs(link)
         erased = True
     return DownloadResult(out, images, stats, erased)
+
+
+def _same_listing(link: Link, infos: list[LogInfo]) -> None:
+    """List again: a log that changed size (or appeared, or went) during the download
+    may have been spliced from two states, so it is refused (DownloadError)."""
+    again = link.run(LogList(link.session), 10.0, error=DownloadError)
+    assert isinstance(again, LogList)
+    now = {i.log_id: i.size_bytes for i in again.result()}
+    was = {i.log_id: i.size_bytes for i in infos}
+    if now != was:
+        changed = ", ".join(f"log {k}: {was.get(k, 'none')} -> {now.get(k, 'none')} bytes"
+                            for k in sorted(set(now) | set(was)) if now.get(k) != was.get(k))
+        raise DownloadError(link.name, f"the agent's logs changed during the download "
+                            f"({changed}); download again")
 
 
 def _verify(link: Link, images: dict[int, bytes], infos: list[LogInfo],
