@@ -25,7 +25,7 @@ import pytest
 from ada_ground.link import ops
 from ada_ground.link.faults import WireFaults
 from ada_ground.link.pair import SessionPair
-from ada_ground.link.responder import Responder
+from ada_ground.link.responder import ParamFlash, Responder, SigningState
 from ada_ground.link.runner import AgentRunner
 from ada_ground.link.serve import Server
 from ada_ground.link.session import Session
@@ -37,7 +37,7 @@ from ada_ground.station.link import Link
 from firmware_protocol import logfolder as lf
 from firmware_protocol.mavlink import float32_equal
 from tests._ground import dive_and_surface, dived_agent
-from tests.test_signing import cli
+from tests.test_signing import KEY, T0, cli
 
 RATES = "corrupt=0.01,frame_drop=0.05"  # 1 % of bytes corrupted, 5 % of frames lost
 ROOT = Path(__file__).parents[1]
@@ -91,6 +91,29 @@ def test_download_at_1pc_corruption_and_5pc_frame_loss_is_bit_exact(personality)
            f"{retries / runs:.1f} re-requests per run, {elapsed:.1f} s")
     assert failures == []
     assert crc > 0 and lost > 0
+
+
+@pytest.mark.timeout(60)
+def test_signed_download_at_the_same_rates_is_bit_exact():
+    """Signing adds 13 bytes the CRC does not cover: a flipped bit there loses the frame
+    (bad signature), and must not lock the stream out (codec's timestamp guard)."""
+    runs, failures, bad_sigs = 30, [], 0
+    started = time.monotonic()
+    for seed in range(2000, 2000 + runs):
+        flash = ParamFlash()
+        flash.save_signing(SigningState(KEY, T0))
+        agent = dived_agent("paper", 20.0)
+        pair = SessionPair(Session(), Responder(agent, flash=flash, build="paper", uid=7),
+                           WireFaults(f"{RATES},seed={seed}"))
+        pair.ground.setup_signing(KEY, T0 + 1)
+        got = download_all(pair)
+        if got != agent.logs():
+            failures.append((seed, got if isinstance(got, str) else "bytes differ"))
+        bad_sigs += pair.ground.stats.bad_signatures + pair.agent.stats.bad_signatures
+    figure(f"signed download {RATES}: {runs - len(failures)}/{runs} bit-exact, "
+           f"{bad_sigs / runs:.0f} frames with a damaged signature per run, "
+           f"{time.monotonic() - started:.1f} s")
+    assert failures == [] and bad_sigs > 0
 
 
 @pytest.mark.timeout(60)

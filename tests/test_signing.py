@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 import sys
 
@@ -321,3 +322,10 @@ def test_key_install_over_sim_serve_tcp_and_a_download_keeps_the_key_out_of_meta
         assert secret not in data and secret.hex().encode() not in data, f.name
     for text in (out, err, out2, err2):
         assert secret.hex() not in text
+
+
+def test_sim_serve_from_the_cli_listens_on_loopback_unless_told_otherwise(capsys):
+    code, out, err = cli(capsys, "sim", "serve", "--tcp", "0", "--duration", "0.3",
+                         "--flash", "")
+    assert code == 0, err
+    assert re.search(r"^tcp: 127\.0\.0\.1:\d+ ", out, re.M), out
