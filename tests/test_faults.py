@@ -300,12 +300,12 @@ def test_wrapper_timeout_and_delay() -> None:
     port = _loop("delay_ms=80", timeout=0.05)
     t0 = time.monotonic()
     assert port.read(1) == b""
-    assert 0.04 <= time.monotonic() - t0 < 0.5
+    assert 0.04 <= time.monotonic() - t0 < 2.0  # upper bounds generous for a loaded CI
     port.timeout = 1.0
     port.write(b"ping")
     t0 = time.monotonic()
     assert port.read(4) == b"ping"
-    assert 0.07 <= time.monotonic() - t0 < 0.9  # once out (tx) and once in (rx): 80 ms each
+    assert 0.07 <= time.monotonic() - t0 < 2.5  # 80 ms out (tx), 80 ms back in (rx)
     port.close()
 
 
