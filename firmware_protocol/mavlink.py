@@ -7,6 +7,7 @@ takes the values it needs and returns messages or plain values.
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ from enum import IntEnum
 from pymavlink.dialects.v20 import common as mavlink
 
 from firmware_protocol.dive import DiveState
-from firmware_protocol.errors import ParamError
+from firmware_protocol.errors import DecodeError, ParamError
 from firmware_protocol.params import INDEX, INT32, PARAMS, ParamSpec, spec
 
 # --- identities -----------------------------------------------------------------------
@@ -185,6 +186,9 @@ def decode_param_value(msg: mavlink.MAVLink_param_value_message) -> tuple[str, f
     name = param_name_of(msg.param_id)
     value = float(msg.param_value)
     if msg.param_type == mavlink.MAV_PARAM_TYPE_INT32:
+        if not math.isfinite(value):
+            raise DecodeError("PARAM_VALUE payload", 0,
+                              f"{name}: INT32 value {value!r} is not a whole number")
         value = float(round(value))
     return name, value
 

@@ -442,21 +442,20 @@ FIXED: tuple[Finding, ...] = (
     Finding("mavlink-log-download", HUGE_LOG_ENTRY,
             "ada_ground/link/ops.py: LogDownload.start on a LOG_ENTRY of size 2**32-1 built "
             "a 47.7-million-slot missing() list (> 60 s CPU, GBs); fixed in c68fe05"),
-)
-
-FINDINGS: tuple[Finding, ...] = (
     Finding("mavlink-ground", bytes.fromhex(  # PARAM_VALUE CTRL_KIND = NaN, type INT32
         "fd1900000001011600000000c07f150000004354524c5f4b494e440000000000000006dc1c"),
         "firmware_protocol/mavlink.py decode_param_value: round(NaN) of an INT32 "
-        "PARAM_VALUE from the device raises ValueError"),
+        "PARAM_VALUE from the device raised ValueError; now a rejected frame (bad_values)"),
     Finding("mavlink-ground", bytes.fromhex(  # PARAM_VALUE CTRL_KIND = inf, type INT32
         "fd1900000001011600000000807f150000004354524c5f4b494e440000000000000006aa7c"),
         "firmware_protocol/mavlink.py decode_param_value: round(inf) of an INT32 "
-        "PARAM_VALUE from the device raises OverflowError"),
+        "PARAM_VALUE from the device raised OverflowError; now a rejected frame"),
     Finding("plan-file", b"\x9e",
             "ada_ground/sim/plan.py: load_plan reads with read_text(encoding='utf-8') and "
-            "lets UnicodeDecodeError out for a file that is not UTF-8"),
+            "let UnicodeDecodeError out for a file that is not UTF-8; now a PlanError"),
 )
+
+FINDINGS: tuple[Finding, ...] = ()
 
 
 def _params_file(suffix: str, seeds: tuple[bytes, ...]) -> Callable[[], Target]:

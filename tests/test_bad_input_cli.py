@@ -76,12 +76,10 @@ CASES = [
      "/dev/null/x/trial-000: cannot prepare folder: Not a directory"),
     (["key", "install", "--key", "{d}/short.key", "--port", "sim://?speed=20"],
      "holds 10 bytes, not a 32-byte key"),
-    pytest.param(["demo", "--out", "/dev/null/x"], "/dev/null/x",
-                 marks=pytest.mark.xfail(strict=True, raises=NotADirectoryError,
-                                         reason="F4: demo lets NotADirectoryError out")),
-    pytest.param(["sim", "run", "--plan", "{d}/notutf8.toml"], "notutf8.toml",
-                 marks=pytest.mark.xfail(strict=True, raises=UnicodeDecodeError,
-                                         reason="F2: load_plan lets UnicodeDecodeError out")),
+    (["demo", "--out", "/dev/null/x"],  # F4, fixed
+     "/dev/null/x: cannot create the output folder: Not a directory"),
+    (["sim", "run", "--plan", "{d}/notutf8.toml"],  # F2, fixed
+     "notutf8.toml: byte 0: not UTF-8 text"),
 ]
 
 

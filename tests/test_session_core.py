@@ -230,3 +230,16 @@ def test_a_log_claiming_four_gigabytes_is_refused_without_allocating():
     t = ops.LogTransfer(2, ops.MAX_LOG_BYTES)
     t.slots = {i: bytes(90) for i in range(0, t.n_slots, 2)}
     assert t.missing_runs(3) == [(1, 1), (3, 1), (5, 1)]
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf")])
+def test_an_int32_param_of_nan_is_a_rejected_frame_not_an_event(value):
+    s = Session()
+    agent = Codec(1, 1)
+    bad = mavlink.MAVLink_param_value_message(b"CTRL_KIND", value, mavlink.MAV_PARAM_TYPE_INT32,
+                                              len(PARAMS), 0)
+    good = profile.agent_heartbeat(DiveState.IDLE)
+    s.receive_data(agent.pack(bad) + agent.pack(good))  # the frame after it still counts
+    events = s.events()
+    assert [type(e).__name__ for e in events] == ["HeartbeatReceived"]
+    assert s.stats.bad_values == 1 and s.stats.frames_received == 2

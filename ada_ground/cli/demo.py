@@ -109,7 +109,10 @@ def demo(
         raise UsageError(f"{out}: already holds a demo; remove it or choose another --out")
     hold = _plan("hold")
     url = f"sim://?speed={speed:g}&seed={seed}&baud=115200&flash={out / 'sim-flash.json'}"
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{out}: cannot create the output folder: {exc.strerror}") from None
     console.rule("[bold]1. the ground station and the simulated ADA")
     console.print(f"port {url}")
     dive_dir = out / "dive-link"

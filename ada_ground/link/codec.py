@@ -25,6 +25,7 @@ class LinkStats:
     seq_gaps: int = 0  # times the sequence number jumped
     frames_lost: int = 0  # frames missing by the sequence numbers
     junk_bytes: int = 0  # bytes that were not part of any frame
+    bad_values: int = 0  # frames with a good CRC whose content the profile refuses
     bad_signatures: int = 0  # signed frames with a wrong signature or an old timestamp
     unsigned_rejected: int = 0  # unsigned frames refused because signing is on
     frames_sent: int = 0
@@ -188,6 +189,10 @@ class Codec:
                 self._c["seq_gaps"] += 1
                 self._c["frames_lost"] += lost
         self._last_seq[key] = seq
+
+    def reject(self) -> None:
+        """Count a frame with a good CRC whose content the profile refuses."""
+        self._c["bad_values"] += 1
 
     def stats(self) -> LinkStats:
         """A snapshot of the counters."""

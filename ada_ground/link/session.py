@@ -40,6 +40,7 @@ from ada_ground.link.events import (
 from firmware_protocol import mavlink as profile
 from firmware_protocol import telemetry
 from firmware_protocol.dive import DiveState
+from firmware_protocol.errors import ProtocolError
 from firmware_protocol.mavlink import Command, Identity
 
 
@@ -75,7 +76,11 @@ class Session:
                 self._events.append(FrameReceived(bytes(msg.get_msgbuf())))
             if (msg.get_srcSystem(), msg.get_srcComponent()) != self.target:
                 continue
-            ev = self._event_of(msg)
+            try:
+                ev = self._event_of(msg)
+            except ProtocolError:  # e.g. an INT32 PARAM_VALUE of NaN: dropped like a
+                self.codec.reject()  # corrupted frame, so the ops ask for it again
+                continue
             if ev is not None:
                 self._events.append(ev)
 

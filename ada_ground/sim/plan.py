@@ -167,6 +167,9 @@ def load_plan(path: str | Path) -> Plan:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise PlanError(str(p), f"cannot read: {exc.strerror or exc}", "plan") from None
+    except UnicodeDecodeError as exc:
+        raise PlanError(str(p), f"byte {exc.start}: not UTF-8 text (a TOML plan file is)",
+                        "plan") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
