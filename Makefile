@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 DEMO_OUT ?= demo-out
 
-.PHONY: demo test lint bench validation clean
+.PHONY: demo test lint bench validation fuzz fuzz-atheris clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -31,3 +31,11 @@ clean:
 
 validation: $(STAMP)
 	$(BIN)/ada-ground sim validate --out docs/validation.md
+
+# The long fuzz run (about 20 minutes on 2 cores): 10^5 inputs per decoder, exit 1 on a new finding.
+fuzz: $(STAMP)
+	$(BIN)/python bench/fuzz.py --inputs 100000 --jobs 2
+
+fuzz-atheris: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e '.[fuzz]'
+	$(BIN)/python bench/fuzz.py --engine atheris --inputs 100000 --jobs 2

@@ -79,7 +79,7 @@ CASES = [
     (["demo", "--out", "/dev/null/x"],  # F4, fixed
      "/dev/null/x: cannot create the output folder: Not a directory"),
     (["sim", "run", "--plan", "{d}/notutf8.toml"],  # F2, fixed
-     "notutf8.toml: byte 0: not UTF-8 text"),
+     "notutf8.toml: encoding: byte 0 is not UTF-8"),
 ]
 
 

@@ -168,8 +168,8 @@ def load_plan(path: str | Path) -> Plan:
     except OSError as exc:
         raise PlanError(str(p), f"cannot read: {exc.strerror or exc}", "plan") from None
     except UnicodeDecodeError as exc:
-        raise PlanError(str(p), f"byte {exc.start}: not UTF-8 text (a TOML plan file is)",
-                        "plan") from None
+        raise PlanError("encoding", f"byte {exc.start} is not UTF-8 (a TOML plan is text)",
+                        str(p)) from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
