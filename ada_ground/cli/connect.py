@@ -73,8 +73,5 @@ def _view(link: Link, port: str, duration: float) -> None:
 
 
 def register(app: typer.Typer) -> None:
-    """Add `connect` to the main app (and `sim serve` to the sim group)."""
+    """Add `connect` to the main app."""
     app.command("connect", help=HELP)(connect)
-    from ada_ground.cli import sim_serve  # hook: adds `serve` to the sim group
-
-    sim_serve.hook()

@@ -106,5 +106,8 @@ def validate(out: Annotated[Path, typer.Option("--out")] = Path("docs/validation
 
 
 def register(app: typer.Typer) -> None:
-    """Add `sim` to the main app."""
+    """Add `sim` (run, sweep, validate, and serve from sim_serve.py) to the main app."""
+    from ada_ground.cli import sim_serve
+
+    sim_serve.hook()
     app.add_typer(sim_app, name="sim", help=HELP)
