@@ -29,14 +29,16 @@ def test_sim_run_writes_folders(tmp_path: Path, plan: str, personality: str) -> 
         assert folder.truth is not None and len(folder.truth) == 2560
 
 
-def test_sim_run_bad_option_is_one_line(tmp_path: Path) -> None:
+def test_sim_run_bad_option_is_one_line(tmp_path: Path, capsys) -> None:
     from ada_ground.cli._errors import run_guarded
 
-    with pytest.raises(SystemExit) as info:
-        run_guarded(lambda: app(["sim", "run", "--plan", str(PLANS / "hold.toml"),
-                                 "--controller", "pid", "--out", str(tmp_path)],
-                                standalone_mode=False))
-    assert info.value.code == 2
+    argv = ["sim", "run", "--plan", str(PLANS / "hold.toml"), "--out", str(tmp_path)]
+    for bad in (["--controller", "pid"], ["--trials", "0"]):  # ours, and typer's own check
+        with pytest.raises(SystemExit) as info:
+            run_guarded(lambda b=bad, **kw: app(argv + b, **kw))
+        assert info.value.code == 2
+        err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+        assert len(err) == 1 and err[0].startswith("ada-ground: "), err
 
 
 def test_sim_sweep_prints_table(tmp_path: Path) -> None:

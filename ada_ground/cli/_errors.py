@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
+import typer
+
 from ada_ground.errors import AdaGroundError
 from firmware_protocol.errors import ProtocolError
 
@@ -22,13 +24,22 @@ def _known_errors() -> tuple[type[BaseException], ...]:
     return tuple(known)
 
 
-def run_guarded(app: Callable[[], object]) -> None:
-    """Run ``app``; our exceptions print ``ada-ground: <message>`` and exit 2."""
+def run_guarded(app: Callable[..., object]) -> None:
+    """Run ``app``; our exceptions and typer's usage errors print ``ada-ground: <message>``
+    and exit 2 (a bare group prints its help); Ctrl-C exits 130."""
     try:
-        app()
+        code = app(standalone_mode=False)
+    except typer.TyperException as exc:  # typer's usage errors (bad option, missing value)
+        if type(exc).__name__ == "NoArgsIsHelpError":  # a group named without a command
+            print(exc.format_message())
+        else:
+            print(f"ada-ground: {exc.format_message()} (see --help)", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
     except _known_errors() as exc:
         print(f"ada-ground: {exc}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, typer.Abort):
         print("ada-ground: interrupted", file=sys.stderr)
         sys.exit(130)
+    if isinstance(code, int) and code:
+        sys.exit(code)
