@@ -261,7 +261,8 @@ def _ground(url: str, out: Path, *extra: str) -> subprocess.Popen:
     env = {**os.environ, "XDG_CONFIG_HOME": str(out.parent / "config")}
     env.pop("ADA_KEY", None)
     return subprocess.Popen([sys.executable, "-m", "ada_ground.cli.main", "download-logs",
-                             url, "--out", str(out), *extra], cwd=ROOT, env=env,
+                             url, "--out", str(out), "--timeout", "20", *extra],
+                            cwd=ROOT, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
 
 
@@ -312,6 +313,8 @@ def test_kill_9_of_the_ground_station_leaves_no_partial_file_and_the_next_run_fi
         if i:  # the first one is killed while it starts; the others once saving began
             _watch(proc, out, download.PARTIAL)
         time.sleep(at_s)
+        ended = proc.poll()  # a run that ended by itself must have succeeded
+        assert ended in (None, 0), proc.stderr.read().decode() if proc.stderr else ended
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
         state = _no_partial_file_under_a_final_name(out, logs) if out.exists() else "nothing"
