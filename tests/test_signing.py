@@ -329,3 +329,45 @@ def test_sim_serve_from_the_cli_listens_on_loopback_unless_told_otherwise(capsys
                          "--flash", "")
     assert code == 0, err
     assert re.search(r"^tcp: 127\.0\.0\.1:\d+ ", out, re.M), out
+
+
+def test_a_keyed_ground_on_an_agent_without_a_key_says_how_to_fix_it():
+    from ada_ground.station.errors import AgentNotAnsweringError
+    from ada_ground.station.link import Link
+
+    with Link.open("sim://?speed=20&baud=0", key=KEY) as link, \
+            pytest.raises(AgentNotAnsweringError, match="not signed .*key install"):
+        link.connect(timeout_s=1.5)
+
+
+def test_key_install_replaces_a_key_only_when_signed_with_the_current_one(tmp_path):
+    from ada_ground.station.errors import LinkError
+    from ada_ground.station.link import Link
+
+    runner = AgentRunner(make_responder(SimOptions(seed=4)), speed=20, baud=0)
+    server = Server(runner, tcp=("127.0.0.1", 0)).start()
+    host, port = server.tcp_address
+    url = f"socket://{host}:{port}"
+    try:
+        with Link.open(url) as link:
+            link.connect()
+            keys.install_key(link, KEY)
+        assert runner.responder.codec.mav.signing.secret_key == KEY
+        with Link.open(url) as link:  # a stranger without the current key
+            link.connect()
+            with pytest.raises(LinkError, match="--current-key"):
+                keys.install_key(link, OTHER_KEY, timeout_s=0.3)
+        assert runner.responder.codec.mav.signing.secret_key == KEY
+        with Link.open(url, key=KEY) as link:
+            link.connect()
+            keys.install_key(link, OTHER_KEY, current_key=KEY)
+            assert params_get(link) == pytest.approx(0.8)  # signed with the new key now
+        assert runner.responder.codec.mav.signing.secret_key == OTHER_KEY
+    finally:
+        server.stop()
+
+
+def params_get(link) -> float:
+    from ada_ground.station import params
+
+    return params.get(link, "CTRL_LAMBDA")
