@@ -17,7 +17,7 @@ from ada_ground.link import ops
 from ada_ground.link.codec import Codec
 from ada_ground.link.events import ParamReceived
 from ada_ground.link.pair import SessionPair
-from ada_ground.link.responder import ParamFlash, Responder
+from ada_ground.link.responder import ParamFlash, Responder, SigningState
 from ada_ground.link.runner import AgentRunner
 from ada_ground.link.serve import Server
 from ada_ground.link.session import Session
@@ -371,3 +371,32 @@ def params_get(link) -> float:
     from ada_ground.station import params
 
     return params.get(link, "CTRL_LAMBDA")
+
+
+@pytest.mark.timeout(60)
+def test_a_peer_without_the_key_can_watch_and_read_but_not_write(tmp_path):
+    """pymavlink's own mavutil over TCP (an independent peer, as MAVProxy is) against a
+    keyed agent: heartbeats and PARAM_VALUE arrive (signed frames parse without the key);
+    its unsigned PARAM_SET changes nothing."""
+    from pymavlink import mavutil
+
+    flash = ParamFlash(tmp_path / "flash.json")
+    flash.save_signing(SigningState(KEY, keys.signing_timestamp_now()))
+    responder = make_responder(SimOptions(seed=6, flash=str(tmp_path / "flash.json")))
+    assert responder.signing
+    server = Server(AgentRunner(responder, speed=20, baud=0), tcp=("127.0.0.1", 0)).start()
+    host, port = server.tcp_address
+    peer = mavutil.mavlink_connection(f"tcp:{host}:{port}", source_system=255,
+                                      source_component=190)
+    try:
+        assert peer.wait_heartbeat(timeout=5) is not None
+        peer.mav.param_request_read_send(1, 1, b"CTRL_LAMBDA", -1)
+        got = peer.recv_match(type="PARAM_VALUE", blocking=True, timeout=5)
+        assert got is not None and got.param_value == pytest.approx(0.8)
+        assert got.get_signed() is False  # it cannot check the signature, only read
+        peer.mav.param_set_send(1, 1, b"CTRL_LAMBDA", 2.0, 9)
+        assert peer.recv_match(type="PARAM_VALUE", blocking=True, timeout=1.5) is None
+        assert responder.agent.params["CTRL_LAMBDA"] == pytest.approx(0.8)
+    finally:
+        peer.close()
+        server.stop()
