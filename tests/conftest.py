@@ -1,0 +1,14 @@
+"""Shared test set-up: no test signs with the developer's own key by accident."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(autouse=True)
+def _no_user_signing_key(tmp_path_factory, monkeypatch):
+    """Point the default key path (``$XDG_CONFIG_HOME/ada-ground/signing.key``) at an
+    empty folder and drop ``ADA_KEY``: a key generated on this machine would make every
+    port command sign, and an unkeyed simulated agent's answers would be refused."""
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path_factory.mktemp("config")))
+    monkeypatch.delenv("ADA_KEY", raising=False)
