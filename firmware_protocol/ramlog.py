@@ -169,8 +169,10 @@ def decode(data: bytes) -> RamLog:
 
 def to_frame(log: RamLog) -> pd.DataFrame:
     """40 Hz frame ``t_s, z_m, gamma_deg`` with t_s = i * period (float64 values)."""
+    with np.errstate(invalid="ignore"):  # a signalling-NaN float32 widens to NaN quietly
+        z, gamma = (log.samples[:, i].astype(np.float64) for i in (0, 1))
     return pd.DataFrame({
         "t_s": np.arange(log.n_records, dtype=np.float64) * log.period_s,
-        "z_m": log.samples[:, 0].astype(np.float64),
-        "gamma_deg": log.samples[:, 1].astype(np.float64),
+        "z_m": z,
+        "gamma_deg": gamma,
     })
