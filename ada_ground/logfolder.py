@@ -129,8 +129,8 @@ def write_log_folder(out_dir: str | os.PathLike[str], images: Mapping[str, bytes
     try:
         if meta_path.exists():
             if not overwrite:
-                raise LogFolderExistsError(out, "already holds a complete log folder "
-                                           "(meta.json); choose another --out, or --overwrite to replace it")
+                raise LogFolderExistsError(out, "already holds a complete log folder (meta.json);"
+                                           " choose another --out, or --overwrite to replace it")
             meta_path.unlink()
             _fsync_dir(out)
         out.mkdir(parents=True, exist_ok=True)
