@@ -1,4 +1,4 @@
-"""The reliability figures of issue 6, each measured here (docs/reliability-figures.md).
+"""The reliability figures of issue 6, each measured here (docs/reliability.md, "Figures").
 
 Seeded and bounded in time. Where the wire timing is not the point, the cores are
 joined by SessionPair with the FaultInjector between them (simulated time); the CLI
@@ -44,7 +44,7 @@ ROOT = Path(__file__).parents[1]
 
 
 def figure(text: str) -> None:
-    """One measured figure, for docs/reliability-figures.md."""
+    """One measured figure, for docs/reliability.md."""
     print(f"\nFIGURE {text}")
 
 
