@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 import serial
@@ -102,3 +103,20 @@ def dived_agent(personality: str = "paper", duration_s: float = 20.0):
                               duration_s + 30)
         _DIVED[key] = agent
     return copy.deepcopy(_DIVED[key])
+
+
+def cli(capsys, *args: str) -> tuple[int, str, str]:
+    """Run ``ada-ground ARGS`` in this process; (exit code, stdout, stderr)."""
+    from ada_ground.cli.main import main
+
+    old = sys.argv
+    sys.argv = ["ada-ground", *args]
+    try:
+        main()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    finally:
+        sys.argv = old
+    out, err = capsys.readouterr()
+    return code, out, err

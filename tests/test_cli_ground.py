@@ -5,35 +5,19 @@ from __future__ import annotations
 
 import errno
 import os
-import sys
 import threading
 import time
 
 import pytest
 import serial
 
-from ada_ground.cli.main import main
 from ada_ground.link.runner import AgentRunner
 from ada_ground.link.serve import Server
 from ada_ground.link.simagent import SimOptions, make_responder
 from ada_ground.station import dive as dive_ops
 from ada_ground.station.link import Link, _port_error
 from firmware_protocol.dive import DiveState
-
-
-def cli(capsys, *args: str) -> tuple[int, str, str]:
-    """Run ``ada-ground ARGS`` in this process; (exit code, stdout, stderr)."""
-    old = sys.argv
-    sys.argv = ["ada-ground", *args]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
-    out, err = capsys.readouterr()
-    return code, out, err
+from tests._ground import cli
 
 
 @pytest.fixture()

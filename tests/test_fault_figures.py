@@ -36,8 +36,8 @@ from ada_ground.station import download
 from ada_ground.station.link import Link
 from firmware_protocol import logfolder as lf
 from firmware_protocol.mavlink import float32_equal
-from tests._ground import dive_and_surface, dived_agent
-from tests.test_signing import KEY, T0, cli
+from tests._ground import cli, dive_and_surface, dived_agent
+from tests.test_signing import KEY, T0
 
 RATES = "corrupt=0.01,frame_drop=0.05"  # 1 % of bytes corrupted, 5 % of frames lost
 ROOT = Path(__file__).parents[1]

@@ -8,7 +8,6 @@ import json
 import os
 import re
 import stat
-import sys
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -27,6 +26,7 @@ from ada_ground.station import keys
 from firmware_protocol import mavlink as profile
 from firmware_protocol.dive import DiveState
 from firmware_protocol.mavlink import Command
+from tests._ground import cli
 
 KEY = bytes(range(1, 33))
 OTHER_KEY = bytes(range(101, 133))
@@ -219,22 +219,6 @@ def test_a_key_file_others_can_read_or_of_the_wrong_size_is_refused(tmp_path):
 
 
 # --- the CLI over a real port -----------------------------------------------------------
-def cli(capsys, *args: str) -> tuple[int, str, str]:
-    from ada_ground.cli.main import main
-
-    old = sys.argv
-    sys.argv = ["ada-ground", *args]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = old
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 @pytest.fixture()
 def home(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
