@@ -35,6 +35,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from ada_ground.atomic import write_atomic
 from ada_ground.errors import AdaGroundError
 from ada_ground.link.codec import Codec, LinkStats
 from firmware_protocol import mavlink as profile
@@ -127,14 +128,8 @@ class ParamFlash:
             self._mem = doc
             return
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
-        tmp.unlink(missing_ok=True)
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)  # 0600 from the start
-        with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, indent=1, sort_keys=True)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
+        text = json.dumps(doc, indent=1, sort_keys=True)
+        write_atomic(self.path, text.encode(), mode=0o600)  # it may hold the signing key
 
 
 class _Transfer:

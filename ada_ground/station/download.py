@@ -19,6 +19,7 @@ from typing import Any
 
 import pandas as pd
 
+from ada_ground.atomic import write_atomic
 from ada_ground.errors import LogFolderExistsError
 from ada_ground.link.ops import LogDownload, LogInfo, LogList, LogTransfer
 from ada_ground.logfolder import read_log_folder, write_log_folder
@@ -93,12 +94,7 @@ class PartialState:
                                   "slots": {str(i): b.hex() for i, b in t.slots.items()}}
                          for k, t in self.logs.items()}}
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(f"{self.path.name}.tmp-{os.getpid()}")
-        with open(tmp, "w") as f:
-            json.dump(data, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path)
+        write_atomic(self.path, json.dumps(data).encode())
 
     def remove(self) -> None:
         """Forget the partial state (after success)."""
