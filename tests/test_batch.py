@@ -6,6 +6,7 @@ import pytest
 
 from ada_ground.logfolder import read_log_folder
 from ada_ground.sim.batch import simulate, trial_folder, write_trials
+from ada_ground.sim.ms5803 import noise_rms_pa
 from firmware_protocol import eeprom_v1, eeprom_v2, ramlog
 
 SHORT = {"DIVE_DURATION": 8.0}
@@ -42,10 +43,13 @@ def test_log_folders_round_trip(tmp_path, personality: str) -> None:  # noqa: AN
     truth = folder.truth
     assert {"t_s", "z_true_m", "w_true_m_s", "w_water_m_s", "d_true_n_s", "x_m"} <= set(
         truth.columns)
-    # the true depth and the firmware's depth agree to the depth scale and the sensor
+    # the true depth and the firmware's depth agree to the depth scale and the sensor:
+    # each sample and p0 carry the OSR's noise (5 sigma of their difference) + 1 mm
     z40 = folder.samples_40hz["z_m"].to_numpy()
     scale = 1.0 if personality == "paper" else 998.2 * 9.81 / 1000.0 / 0.01 / 1000.0
-    assert np.abs(z40 - truth["z_true_m"].to_numpy() * scale).max() < 2e-3
+    noise_m = noise_rms_pa(int(res.params["SENS_OSR"])) / (998.2 * 9.81)
+    bound_m = 5.0 * np.sqrt(2.0) * noise_m + 1e-3
+    assert np.abs(z40 - truth["z_true_m"].to_numpy() * scale).max() < bound_m
 
 
 def test_true_disturbance_is_eq3() -> None:

@@ -97,7 +97,9 @@ def sweep(plan: Annotated[list[Path], typer.Option("--plan", help="plan file(s);
 @sim_app.command("validate")
 def validate(out: Annotated[Path, typer.Option("--out")] = Path("docs/validation.md"),
              trials: Annotated[int, typer.Option("--trials", min=1)] = 4,
-             seed: Annotated[int, typer.Option("--seed", min=0)] = 1) -> None:
+             seed: Annotated[int | None, typer.Option(
+                 "--seed", min=0, help="one seed for every plan (default: each plan's own)")
+             ] = None) -> None:
     """Rerun the paper's three experiments and write the validation report."""
     from ada_ground.sim.validate import write_report
 

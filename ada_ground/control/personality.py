@@ -30,13 +30,15 @@ PUBLISHED_BUILD: dict[str, float] = {
     "PROF_DEPTH": 0.25,
     "DIVE_DURATION": 64.0,
     "LOG_RATE": 2.0,
+    "SENS_OSR": 256.0,  # the sketch converts D1 and D2 at OSR 256 (0.065 mbar RMS noise)
 }
 
 
 # A fresh ada-affl-2017 agent: the table's defaults (which serve ``paper``, from its sweep)
 # with the sketch's actuator constant and fuzzy width, and phi from the ada-affl-2017 sweep
 # (docs/validation.md), so that AFFL adapts; CTRL_PHI = 0 gives the published build.
-FACTORY_2017: dict[str, float] = {"CTRL_ALPHA": 0.03, "CTRL_FUZZ_W": 0.5, "CTRL_PHI": 0.3}
+FACTORY_2017: dict[str, float] = {"CTRL_ALPHA": 0.03, "CTRL_FUZZ_W": 0.5, "CTRL_PHI": 0.3,
+                                  "SENS_OSR": 256.0}
 
 
 def factory_params(name: str, params: Mapping[str, float] | None = None) -> dict[str, float]:
