@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import serial
 
@@ -120,3 +121,25 @@ def cli(capsys, *args: str) -> tuple[int, str, str]:
         sys.argv = old
     out, err = capsys.readouterr()
     return code, out, err
+
+
+@contextmanager
+def served_dived_agent(seed: int, baud: int, dive_s: float, timeout_s: float
+                       ) -> Iterator[tuple[str, object]]:
+    """A simulated agent served on 127.0.0.1 (speed 40, paced at ``baud``; 0 = unpaced)
+    that has dived for ``dive_s`` and surfaced: (its socket:// URL, its responder)."""
+    from ada_ground.link.runner import AgentRunner
+    from ada_ground.link.serve import Server
+    from ada_ground.link.simagent import SimOptions, make_responder
+
+    runner = AgentRunner(make_responder(SimOptions(seed=seed)), speed=40, baud=baud)
+    server = Server(runner, tcp=("127.0.0.1", 0)).start()
+    try:
+        host, port = server.tcp_address
+        url = f"socket://{host}:{port}"
+        with Link.open(url) as link:
+            link.connect()
+            dive_and_surface(link, dive_s, timeout_s)
+        yield url, runner.responder
+    finally:
+        server.stop()

@@ -26,17 +26,13 @@ from ada_ground.link import ops
 from ada_ground.link.faults import WireFaults
 from ada_ground.link.pair import SessionPair
 from ada_ground.link.responder import ParamFlash, Responder, SigningState
-from ada_ground.link.runner import AgentRunner
-from ada_ground.link.serve import Server
 from ada_ground.link.session import Session
-from ada_ground.link.simagent import SimOptions, make_responder
 from ada_ground.logfolder import read_log_folder
 from ada_ground.sim.agent import SimAgent
 from ada_ground.station import download
-from ada_ground.station.link import Link
 from firmware_protocol import logfolder as lf
 from firmware_protocol.mavlink import float32_equal
-from tests._ground import cli, dive_and_surface, dived_agent
+from tests._ground import cli, dived_agent, served_dived_agent
 from tests.test_signing import KEY, T0
 
 RATES = "corrupt=0.01,frame_drop=0.05"  # 1 % of bytes corrupted, 5 % of frames lost
@@ -144,15 +140,8 @@ def test_param_set_at_the_same_rates_is_done_only_when_the_agent_holds_the_value
 @pytest.fixture(scope="module")
 def served():
     """A dived simulated agent on 127.0.0.1 (speed 40, no pacing); its logs."""
-    runner = AgentRunner(make_responder(SimOptions(seed=11)), speed=40, baud=0)
-    server = Server(runner, tcp=("127.0.0.1", 0)).start()
-    host, port = server.tcp_address
-    url = f"socket://{host}:{port}"
-    with Link.open(url) as link:
-        link.connect()
-        dive_and_surface(link, 30.0, 40.0)
-    yield url, runner.responder
-    server.stop()
+    with served_dived_agent(seed=11, baud=0, dive_s=30.0, timeout_s=40.0) as agent:
+        yield agent
 
 
 @pytest.fixture()
@@ -247,15 +236,8 @@ def test_link_statistics_under_faults_are_in_meta_json_and_shown_by_connect(
 @pytest.fixture(scope="module")
 def paced():
     """A dived agent on 127.0.0.1 paced at 57600 baud, so a download lasts seconds."""
-    runner = AgentRunner(make_responder(SimOptions(seed=12)), speed=40, baud=57600)
-    server = Server(runner, tcp=("127.0.0.1", 0)).start()
-    host, port = server.tcp_address
-    url = f"socket://{host}:{port}"
-    with Link.open(url) as link:
-        link.connect()
-        dive_and_surface(link, 40.0, 60.0)
-    yield url, runner.responder
-    server.stop()
+    with served_dived_agent(seed=12, baud=57600, dive_s=40.0, timeout_s=60.0) as agent:
+        yield agent
 
 
 def _ground(url: str, out: Path, *extra: str) -> subprocess.Popen:
