@@ -153,9 +153,12 @@ def spectrum_figure(report: Report, fmax_hz: float = 2.0) -> bytes | None:
         if period:
             ax.plot(1 / period, r.profile_line_amplitude, "o", mfc="none", mec="tab:orange",
                     ms=7, label=f"profile line 1/{period:g} s: {r.profile_line_amplitude:.3g}")
-        for p in s.peaks[:4]:
+        last_f, lift = -1.0, 0  # labels of peaks close in frequency are stacked
+        for p in sorted(s.peaks[:4], key=lambda q: q.bin_freq_hz):
+            lift = lift + 10 if p.bin_freq_hz - last_f < 0.08 * min(fmax_hz, s.fs_hz / 2) else 0
+            last_f = p.bin_freq_hz
             ax.annotate(f"{p.freq_hz:.3f} Hz", (p.bin_freq_hz, p.bin_amplitude),
-                        xytext=(4, 4), textcoords="offset points", fontsize=8)
+                        xytext=(4, 4 + lift), textcoords="offset points", fontsize=8)
             ax.plot(p.bin_freq_hz, p.bin_amplitude, "v", color="k", ms=4)
         ax.set_title(f"|d̂| — {r.trial.experiment}, {r.trial.controller} {r.trial.name} "
                      f"(Hann, Δf = {s.df_hz:.4f} Hz, {s.duration_s:.0f} s, d̂ {r.dhat.source})",
