@@ -21,6 +21,7 @@ import json
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from firmware_protocol import logfolder as lf
 from firmware_protocol import params as fp
 from firmware_protocol.builds import PUBLISHED_BUILD, PUBLISHED_PERSONALITY
 from firmware_protocol.errors import ImplausibleError, ProtocolError
+from firmware_protocol.sketch import from_sketch
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,17 +55,24 @@ class Trial:
     truth: pd.DataFrame | None = None
     notes: tuple[str, ...] = field(default=())
 
-    def depth(self) -> tuple[np.ndarray, np.ndarray]:
-        """(t_s, z_m): the 40 Hz samples where present, else the 2 Hz records."""
+    @cached_property
+    def _columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, z, γ) of the 40 Hz samples where present, else of the 2 Hz records (read
+        once: a campaign asks for them many times)."""
         f = self.samples_40hz if self.samples_40hz is not None else self.records_2hz
         assert f is not None
-        return f["t_s"].to_numpy(dtype=float), f["z_m"].to_numpy(dtype=float)
+        return (f["t_s"].to_numpy(dtype=float), f["z_m"].to_numpy(dtype=float),
+                f["gamma_deg"].to_numpy(dtype=float))
+
+    def depth(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t_s, z_m): the 40 Hz samples where present, else the 2 Hz records."""
+        t, z, _ = self._columns
+        return t, z
 
     def gamma(self) -> tuple[np.ndarray, np.ndarray]:
         """(t_s, gamma_deg): the gear-wheel angle, 40 Hz where present."""
-        f = self.samples_40hz if self.samples_40hz is not None else self.records_2hz
-        assert f is not None
-        return f["t_s"].to_numpy(dtype=float), f["gamma_deg"].to_numpy(dtype=float)
+        t, _, g = self._columns
+        return t, g
 
 
 def controller_of(params: Mapping[str, float]) -> str:
@@ -84,7 +93,10 @@ def experiment_of(params: Mapping[str, float], plan: Any = None) -> str:
 
 
 def load_params_file(path: str | Path) -> dict[str, float]:
-    """A parameter file: JSON or TOML, ``{NAME: value}`` or ``{"params": {NAME: value}}``."""
+    """A parameter file: JSON or TOML, ``{NAME: value}`` or ``{"params": {NAME: value}}``;
+    a ``sketch`` table holds the published sketch's constants by their own names
+    (``phi_s``, ``Phi``, ``a``, ...), converted by :mod:`firmware_protocol.sketch`
+    (CTRL_PHI = phi_s · m_K)."""
     p = Path(path)
     try:
         raw = p.read_bytes()
@@ -94,12 +106,20 @@ def load_params_file(path: str | Path) -> dict[str, float]:
         data = tomllib.loads(raw.decode()) if p.suffix == ".toml" else json.loads(raw)
     except (UnicodeDecodeError, ValueError, tomllib.TOMLDecodeError) as exc:
         raise InputError(p, f"not a JSON/TOML parameter file: {exc}") from None
+    sketch_table = data.pop("sketch", None) if isinstance(data, dict) else None
     if isinstance(data, dict) and isinstance(data.get("params"), dict):
         data = data["params"]
-    if not isinstance(data, dict):
-        raise InputError(p, "expected a table of NAME = value")
+    if not isinstance(data, dict) or not isinstance(sketch_table, dict | None):
+        raise InputError(p, "expected a table of NAME = value (and an optional [sketch])")
     try:
-        return fp.validate({str(k): v for k, v in data.items()})
+        out = fp.validate({str(k): v for k, v in data.items()})
+        if sketch_table:
+            converted = from_sketch(sketch_table)
+            twice = sorted(set(converted) & set(out))
+            if twice:
+                raise InputError(p, f"{twice[0]} set twice (by name and in [sketch])")
+            out.update(converted)
+        return out
     except ProtocolError as exc:
         raise InputError(p, str(exc)) from None
 

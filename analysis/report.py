@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -10,8 +10,9 @@ from analysis import html_writer, metrics_json, rerun_writer
 from analysis.atomic import ensure_dir
 from analysis.errors import InputError
 from analysis.fleet import FleetDive, compare
-from analysis.inputs import load_inputs
+from analysis.inputs import Trial, load_inputs
 from analysis.pipeline import Report, TrialResult, analyse
+from analysis.residual import pair
 from firmware_protocol import fleetfolder
 from firmware_protocol.errors import ProtocolError
 
@@ -62,10 +63,17 @@ def fleet_dives(report: Report) -> tuple[FleetDive, ...]:
 
 
 def run(inputs: Sequence[str | Path], out_dir: str | Path, labels: Sequence[str] = (),
-        params_file: str | Path | None = None, force: bool = False
+        params_file: str | Path | None = None, force: bool = False,
+        companions: Callable[[Sequence[Trial]], Sequence[Trial]] | None = None
         ) -> tuple[Report, Written]:
     """Load, analyse and write; returns the report and the output paths (``force``: read
-    EEPROM v1 images that fail the plausibility check)."""
-    report = analyse(load_inputs(inputs, labels, params_file, force))
+    EEPROM v1 images that fail the plausibility check). ``companions`` (``--sim``) adds a
+    fitted-simulated twin ``{name}-sim`` per trial; the report then holds the residual of
+    each pair."""
+    trials = load_inputs(inputs, labels, params_file, force)
+    twins = list(companions(trials)) if companions is not None else []
+    report = analyse([*trials, *twins])
+    if twins:
+        report = replace(report, fitted=pair(report.results))
     report = replace(report, fleets=fleet_dives(report))
     return report, write_all(report, out_dir)

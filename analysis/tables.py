@@ -20,6 +20,7 @@ from analysis.fleet import FleetDive
 from analysis.metrics import STEADY_TAIL_S, MeanStd, mean_std
 from analysis.pipeline import Report
 from analysis.plotdata import PAPER_ENERGY, paper_experiment
+from analysis.welch import ALPHA, CONFIDENCE
 
 TRIALS_SHOWN = 24  # rows of the per-trial table in the recording's markdown
 
@@ -218,6 +219,7 @@ def all_tables(report: Report, trials_limit: int | None = None) -> list[Table]:
     w = waves_table(report)
     if w is not None:
         out.append(w)
+    out += [t for t in (welch_table(report), fitted_table(report)) if t is not None]
     out.append(trials_table(report, trials_limit))
     out.extend(fleet_table(f) for f in report.fleets)
     return out
@@ -256,6 +258,48 @@ def energy_markdown(report: Report) -> str:
 
 ENERGY_NOTE = (
     "γ is the motor angle as the paper defines it: 256 × the logged gear-wheel angle, in "
-    "radians; γ̇ by forward differences at the log rate. The paper's Ē ≈ 26 does not state "
-    "its unit of γ, so compare the AFFL/FL ratio (paper: 0.98 holding, 1.01 sine); our "
-    "numbers are not tuned to match (see docs/analysis.md).")
+    "radians; γ̇ by forward differences at the common 2 Hz of every log (the EEPROM "
+    "instants), so one dive has one E whichever log it is read from; the every-loop "
+    "(40 Hz) figure is reported beside it in metrics.json. The paper's Ē ≈ 26 does not "
+    "state its unit of γ or its rate, so compare the AFFL/FL ratio (paper: 0.98 holding, "
+    "1.01 sine); our numbers are not tuned to match (see docs/analysis.md).")
+
+
+# --- rows for the results of issue 12 (Welch peaks, the d̂ source, the fitted
+# simulator): the minimal tables that make them visible; the look is viz's.
+
+
+def welch_table(report: Report) -> Table | None:
+    """Per experiment and controller: the significant peaks of the averaged Welch spectra
+    of d̂, z̃ and γ, with the degrees of freedom and where d̂ came from."""
+    rows = []
+    for g, sig in report.welch_groups.items():
+        exp, ctrl = g.split("/", 1)
+        srcs = sorted({f"{r.dhat.source} {r.dhat.fs_hz:g} Hz" + (" (aliased)" if
+                       r.dhat.aliased else "") for r in report.results
+                       if f"{r.trial.experiment}/{r.trial.controller}" == g and r.dhat})
+        cells = []
+        for name in ("d_hat", "depth_error", "gamma"):
+            w = sig.get(name)
+            cells.append("–" if w is None else (", ".join(f"{p.freq_hz:.3f}" for p in w.peaks[:3])
+                                                or "none") + f" (ν {w.dof:.0f})")
+        rows.append((exp, ctrl, ", ".join(srcs) or "–", *cells))
+    if not rows:
+        return None
+    return Table(f"Welch spectra: significant peaks [Hz] ({100 * CONFIDENCE:g} % intervals; "
+                 f"false-alarm probability {ALPHA:g} over the band)",
+                 ("experiment", "controller", "d̂ from", "d̂ peaks", "z̃ peaks", "γ peaks"),
+                 tuple(rows))
+
+
+def fitted_table(report: Report) -> Table | None:
+    """Measured dives against the fitted simulator's (``analyse report --sim``)."""
+    if not report.fitted:
+        return None
+    rows = tuple((f.trial, num(100 * f.rms_depth_m, 3), num(100 * f.max_depth_m, 3),
+                  num(f.rms_gamma_deg, 3), num(100 * f.ss_error_diff_m, 3),
+                  num(f.settling_diff_s, 3), num(100 * f.rms_error_diff_m, 3),
+                  num(f.energy_ratio, 3)) for f in report.fitted)
+    return Table("Measured against the fitted simulator (same start and plan)",
+                 ("trial", "RMS Δz [cm]", "max |Δz| [cm]", "RMS Δγ [deg]",
+                  "Δ steady z̃ [cm]", "Δ settling [s]", "Δ RMS z̃ [cm]", "E_sim/E_meas"), rows)

@@ -56,7 +56,8 @@ def test_every_trial_series_has_all_its_samples(recording):
             assert "Scalars:scalars" in rows[entity][1]
         assert rows[base.format(q="depth") + "/z_d_m"][0] == n40 + 1
     affl = trials[0]
-    assert rows[f"/hold/dhat/AFFL/{affl.name}"][0] == len(affl.records_2hz) + 1
+    # d_hat from the 40 Hz replay (the best source), not the 2 Hz records
+    assert rows[f"/hold/dhat/AFFL/{affl.name}"][0] == len(affl.samples_40hz) + 1
     assert "LineStrips2D" in rows[f"/fig/hold/phase/AFFL/trials/{affl.name}"][1]
     assert "LineStrips2D" in rows[f"/fig/hold/spectrum/AFFL/trials/{affl.name}"][1]
     assert "Points2D" in rows["/fig/hold/phase/AFFL/origin/ring"][1]

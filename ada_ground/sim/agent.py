@@ -35,7 +35,7 @@ from ada_ground.sim.actuator import COUNT, HOMING, POS, new_actuator
 from ada_ground.sim.noise import seed_state
 from ada_ground.sim.plant import RANGES, PlantConfig
 from ada_ground.sim.safety import HOMING_TEXT, Safety, SafetyRefusal, depth_text, timeout_text
-from ada_ground.sim.sensor_fast import noise_pa, read_pressure_pa
+from ada_ground.sim.sensor_fast import new_sensor_state, noise_pa, read_sensor_pa
 from firmware_protocol import builds
 from firmware_protocol.builds import factory_params
 from firmware_protocol.dive import Action, DiveState, allowed, refusal
@@ -115,6 +115,7 @@ class SimAgent:
         self._act = new_actuator(HOME_COUNT)
         self._ctl = ControllerState.new()
         self._rng = np.array([seed_state(self._seed, 1000 + self._boots)], dtype=np.uint64)
+        self._sn = new_sensor_state()
         self._boots += 1
         self._rec = np.zeros(fw.REC_SIZE)
         self._dive_rec: list[np.ndarray] = []
@@ -206,8 +207,8 @@ class SimAgent:
     # --- the loop -----------------------------------------------------------------------
     def _read_pressure(self) -> float:
         pg = plant_model.gauge_pressure_pa(self._t_s, self._x[0], self._x[2], self._pv)
-        return read_pressure_pa(self._pv[plant_model.P_ATM] + pg,
-                                self._pv[plant_model.NOISE_PA], self._rng)
+        return read_sensor_pa(self._pv[plant_model.P_ATM] + pg, self._pv, self._rng, self._sn,
+                              DT_S)
 
     def _raw_read(self) -> float:
         """One MS5803 read through D1/D2 and the PROM (second-order compensation)."""
@@ -301,8 +302,8 @@ class SimAgent:
         k = self._dive_k if mode == fw.M_DIVING else self._k
         c = self._ctl
         fw.tick(mode, self._pers, k, self._t_s, self._x, self._act, c.cs64, c.cs32, c.psi64,
-               c.psi32, c.out, self._p64, self._p32, self._pv, self._rng, self._p0_pa,
-               self._rec, p_read)
+                c.psi32, c.out, self._p64, self._p32, self._pv, self._rng, self._sn,
+                self._p0_pa, self._rec, p_read)
         rec = self._rec
         r = rec.tolist()  # Python floats: one conversion instead of twelve
         if mode == fw.M_HOMING and r[fw.R_STEPS] < 0:
