@@ -32,9 +32,11 @@ clean:
 validation: $(STAMP)
 	$(BIN)/ada-ground sim validate --out docs/validation.md
 
-# The long fuzz run (about 20 minutes on 2 cores): 10^5 inputs per decoder, exit 1 on a new finding.
+# The long fuzz run: 10^5 inputs per decoder (about 20 minutes on 2 cores), then 10^6 inputs
+# per firmware libFuzzer target under ASan + UBSan; exit 1 on a new finding.
 fuzz: $(STAMP)
 	$(BIN)/python bench/fuzz.py --inputs 100000 --jobs 2
+	$(BIN)/python -m ada_ground.sitl.fuzzbuild --runs 1000000
 
 fuzz-atheris: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[fuzz]'

@@ -85,13 +85,15 @@ def export_sketch(out_dir: Path) -> Path:
     for src in (*ab.TEENSY_DIR.glob("*.[ch]*"), *ab.CORE_DIR.glob("*.[ch]*"),
                 *ab.HAL_DIR.glob("*.h")):
         if src.suffix in (".h", ".cpp", ".ino"):
-            shutil.copy2(src, tmp / src.name)
+            # The core reaches the HAL as "../hal/hal.h"; the sketch folder is flat.
+            text = src.read_text().replace('#include "../hal/hal.h"', '#include "hal.h"')
+            (tmp / src.name).write_text(text)
     for item in gen.iterdir():
         if item.name.endswith(".h"):
             if item.name != "ms5803_stub_values.h":  # the emulated board's only
                 shutil.copy2(item, tmp / item.name)
-        elif item.is_dir():
-            shutil.copytree(item, tmp / item.name)
+        elif item.is_dir():  # the MAVLink library: its files at the top, as mav.h wants
+            shutil.copytree(item, tmp, dirs_exist_ok=True)
     tmp.rename(dest)
     return dest
 
