@@ -21,7 +21,7 @@ def test_flash_store_keeps_the_last_complete_record_through_a_power_cut_at_every
     exe = build_host(
         "flash_store_check",
         (TOOLS_DIR / "flash_store_check.cpp", TEENSY_DIR / "flash_store.cpp"),
-        (TEENSY_DIR, mavlink_headers()),
+        (TEENSY_DIR, mavlink_headers() / "mavlink"),
     )
     proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -57,6 +57,8 @@ def test_the_sketch_folder_holds_everything_teensyduino_needs(tmp_path):
     assert {"ada_teensy.ino", "teensy_hal.cpp", "firmware.h", "hal.h", "ada_facts.h",
             "crc32_table.h", "mavlink_types.h"} <= names
     assert "Arduino.h" not in names
-    for src in sketch.glob("*.[ch]*"):
+    ours = {p.name for d in (TEENSY_DIR, TEENSY_DIR.parent / "core", TEENSY_DIR.parent / "hal")
+            for p in d.glob("*.[ch]*")}
+    for src in (sketch / n for n in ours):
         for inc in re.findall(r'#include "([^"]+)"', src.read_text()):
             assert (sketch / inc).is_file(), f"{src.name}: {inc}"

@@ -297,10 +297,10 @@ def teensy_size_build() -> ArmBuild:
     return ArmBuild(
         name="teensy31-size",
         sources=(*core_sources(), *board),
-        include_dirs=(TEENSY_DIR / "standin", TEENSY_DIR, CORE_DIR, HAL_DIR, gen),
+        include_dirs=(TEENSY_DIR / "standin", TEENSY_DIR, CORE_DIR, HAL_DIR, gen, gen / "mavlink"),
         headers=(TEENSY_DIR / "ada_teensy.ino",),
         linker_script=TEENSY_DIR / "size_check.ld",
-        extra_link_flags=("-Wl,--unresolved-symbols=ignore-all",),
+        extra_link_flags=("-Wl,--unresolved-symbols=ignore-all", "-Wl,--undefined=loop"),
     )
 
 
@@ -312,6 +312,6 @@ def qemu_firmware_build() -> ArmBuild:
     return ArmBuild(
         name="qemu-firmware",
         sources=(*core_sources(), *(QEMU_DIR / s for s in board)),
-        include_dirs=(QEMU_DIR, TEENSY_DIR, CORE_DIR, HAL_DIR, gen),
+        include_dirs=(QEMU_DIR, TEENSY_DIR, CORE_DIR, HAL_DIR, gen, gen / "mavlink"),
         linker_script=QEMU_DIR / "mps2_an386.ld",
     )

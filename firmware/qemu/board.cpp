@@ -117,7 +117,12 @@ void sleep_until(uint64_t at_us) {
         mps2::TIMER1->value = ticks > 0xFFFFFFF0u ? 0xFFFFFFF0u : static_cast<uint32_t>(ticks);
         mps2::TIMER1->reload = 0xFFFFFFFFu;
         mps2::TIMER1->ctrl = 1u | (1u << 3);  // enable, interrupt at zero
-        asm volatile("wfi" ::: "memory");  // wakes on any pending interrupt, masked or not
+        // QEMU does not wake a WFI for an interrupt masked by PRIMASK, so interrupts are
+        // on while asleep; one that comes between the check and the WFI is served first
+        // and the alarm (at most one loop away) ends the sleep.
+        asm volatile("cpsie i" ::: "memory");
+        asm volatile("wfi" ::: "memory");
+        return;
     }
     asm volatile("cpsie i" ::: "memory");
 }

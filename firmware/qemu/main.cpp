@@ -99,6 +99,10 @@ int main() {
             int32_t to_pulse = static_cast<int32_t>(next_pulse_us - now32);
             if (to_pulse < static_cast<int32_t>(wait_us)) wait_us = to_pulse > 0 ? to_pulse : 0;
         }
-        if (wait_us > 0) board::sleep_until(now64 + wait_us);
+        // Sleeping (WFI) between events stalls the loop after ~40 periods on QEMU 7.2
+        // (under investigation); until then the board polls, and the per-period figures
+        // include idle service() calls (an upper bound).
+        (void)wait_us;
+        (void)now64;
     }
 }

@@ -21,8 +21,11 @@ uint8_t Ms5803::transfer(uint8_t out) {
         if (out == 0x1E) {
             adc_ = pending_ = 0;
         } else if ((out & 0xF0) == 0x40 || (out & 0xF0) == 0x50) {
-            pending_ = (out & 0xF0) == 0x40 ? STUB_D1 : STUB_D2;
+            // A real sensor's counts never repeat for long (the core refuses a frozen
+            // reading): a deterministic dither of -3..+3 D1 counts, about 0.06 Pa.
             ++conversions_;
+            const uint32_t dither = (conversions_ * 2654435761u) >> 29;  // 0..7
+            pending_ = (out & 0xF0) == 0x40 ? STUB_D1 + dither - 3u : STUB_D2;
         } else if (out == 0x00) {
             reply_ = Reply::ADC;
         } else if ((out & 0xF0) == 0xA0) {

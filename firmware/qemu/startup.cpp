@@ -94,6 +94,17 @@ extern "C" __attribute__((naked)) void HardFault_Handler() {
 
 extern "C" void Default_Handler() { HardFault_Handler(); }
 
+// The core allocates nothing after start-up (no heap at all). newlib-nano's printf
+// family references malloc (for streams, never for snprintf into a buffer), so the
+// link needs _sbrk; it refuses every request and says so, so a heap use at run time is
+// seen on the console instead of growing into the stack.
+extern "C" void* _sbrk(int increment) {
+    console::write("ADA-QEMU: FAULT heap requested: ");
+    console::write_u32(static_cast<uint32_t>(increment));
+    console::write(" bytes\n");
+    return reinterpret_cast<void*>(-1);
+}
+
 using Handler = void (*)();
 
 // Cortex-M4 system vectors, then the AN386 interrupts used here (UART0 RX = 0, TX = 1, TIMER1 = 9);

@@ -18,6 +18,10 @@ constexpr uint8_t INPUT = 0;
 constexpr uint8_t OUTPUT = 1;
 constexpr uint8_t INPUT_PULLUP = 2;
 
+// The sketch's entry points: C linkage, as Teensyduino declares them (wiring.h).
+extern "C" void setup(void);
+extern "C" void loop(void);
+
 void pinMode(uint8_t pin, uint8_t mode);
 void digitalWriteFast(uint8_t pin, uint8_t value);
 uint8_t digitalReadFast(uint8_t pin);
