@@ -132,8 +132,8 @@ def test_firmware_on_the_emulated_m4_dives_and_its_logs_download_bit_exact(firmw
     assert done.returncode == 0, done.stderr + firmware_board.console()
     folder = read_log_folder(out)
     assert folder.images["eeprom.bin"][:4] == b"ADA2"
-    records = folder.frames["records_2hz"]
-    samples = folder.frames["samples_40hz"]
+    records = folder.frames["records_2hz.parquet"]
+    samples = folder.frames["samples_40hz.parquet"]
     assert 3 <= len(records) <= 6  # 2 s at 2 Hz
     assert 70 <= len(samples) <= 90  # 2 s at 40 Hz
     assert float(abs(records["z_m"]).max()) < 1e-3
