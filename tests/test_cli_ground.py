@@ -11,9 +11,9 @@ import time
 import pytest
 import serial
 
-from ada_ground.link.runner import AgentRunner
-from ada_ground.link.serve import Server
-from ada_ground.link.simagent import SimOptions, make_responder
+from ada_ground.ports.endpoints import SimOptions, make_endpoint
+from ada_ground.ports.runner import AgentRunner
+from ada_ground.ports.serve import Server
 from ada_ground.station import dive as dive_ops
 from ada_ground.station.link import Link, _port_error
 from firmware_protocol.dive import DiveState
@@ -22,7 +22,7 @@ from tests._ground import cli
 
 @pytest.fixture()
 def served():
-    runner = AgentRunner(make_responder(SimOptions(seed=5)), speed=40, baud=0)
+    runner = AgentRunner(make_endpoint(SimOptions(seed=5)), speed=40, baud=0)
     server = Server(runner, tcp=("127.0.0.1", 0)).start()
     host, port = server.tcp_address
     yield server, f"socket://{host}:{port}"
@@ -39,7 +39,7 @@ def test_the_journey_params_plan_dive_watch_download(served, capsys, tmp_path):
     assert cli(capsys, "params", "save", str(parm), "--port", url)[0] == 0
     parm.write_text(parm.read_text().replace("PROF_DEPTH       0.25", "PROF_DEPTH       0.3"))
     code, out, _ = cli(capsys, "params", "diff", str(parm), "--port", url)
-    assert code == 0 and "PROF_DEPTH" in out and "1 of 21 parameters differ" in out
+    assert code == 0 and "PROF_DEPTH" in out and "1 of 28 parameters differ" in out
     code, out, _ = cli(capsys, "params", "load", str(parm), "--port", url)
     assert code == 0 and "PROF_DEPTH 0.25 -> 0.3" in out
     plan = tmp_path / "short.toml"
@@ -161,12 +161,12 @@ def test_rerun_sink_streams_the_live_signals_under_the_analysis_paths(tmp_path):
 
 
 def test_sim_serve_binds_loopback_unless_told_otherwise():
-    from ada_ground.link.serve import parse_tcp
+    from ada_ground.ports.serve import parse_tcp
 
     assert parse_tcp("5760") == ("127.0.0.1", 5760)
     assert parse_tcp(":5760") == ("127.0.0.1", 5760)
     assert parse_tcp("0.0.0.0:5760") == ("0.0.0.0", 5760)
-    runner = AgentRunner(make_responder(SimOptions()), speed=1, baud=0)
+    runner = AgentRunner(make_endpoint(SimOptions()), speed=1, baud=0)
     server = Server(runner, tcp=parse_tcp("0"))
     try:
         assert server.tcp_address[0] == "127.0.0.1"

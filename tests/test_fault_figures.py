@@ -22,14 +22,15 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
-from ada_ground.link import ops
+from ada_ground.link import logops, ops
 from ada_ground.link.faults import WireFaults
-from ada_ground.link.pair import SessionPair
-from ada_ground.link.responder import ParamFlash, Responder, SigningState
+from ada_ground.link.flash import AgentStore, MemoryFlash, SigningState
+from ada_ground.link.responder import Responder
 from ada_ground.link.session import Session
 from ada_ground.logfolder import read_log_folder
 from ada_ground.sim.agent import SimAgent
 from ada_ground.station import download
+from ada_ground.testing.pair import SessionPair
 from firmware_protocol import logfolder as lf
 from firmware_protocol.mavlink import float32_equal
 from tests._ground import cli, dived_agent, served_dived_agent
@@ -54,13 +55,13 @@ def faulty_pair(personality: str, seed: int, duration_s: float = 20.0) -> Sessio
 
 def download_all(pair: SessionPair) -> dict[int, bytes] | str:
     """Every log through the ops, or the reason it failed."""
-    listing = pair.run_op(ops.LogList(pair.ground), 60.0)
+    listing = pair.run_op(logops.LogList(pair.ground), 60.0)
     if not listing.done:
         return f"list: {listing.error}"
     out: dict[int, bytes] = {}
     for info in listing.result():
-        t = ops.LogTransfer(info.log_id, info.size_bytes)
-        op = pair.run_op(ops.LogDownload(pair.ground, t), 300.0)
+        t = logops.LogTransfer(info.log_id, info.size_bytes)
+        op = pair.run_op(logops.LogDownload(pair.ground, t), 300.0)
         if not op.done:
             return f"log {info.log_id}: {op.error}"
         out[info.log_id] = t.data()
@@ -96,8 +97,8 @@ def test_signed_download_at_the_same_rates_is_bit_exact():
     runs, failures, bad_sigs = 30, [], 0
     started = time.monotonic()
     for seed in range(2000, 2000 + runs):
-        flash = ParamFlash()
-        flash.save_signing(SigningState(KEY, T0))
+        flash = MemoryFlash()
+        AgentStore(flash).save_signing(SigningState(KEY, T0))
         agent = dived_agent("paper", 20.0)
         pair = SessionPair(Session(), Responder(agent, flash=flash, build="paper", uid=7),
                            WireFaults(f"{RATES},seed={seed}"))

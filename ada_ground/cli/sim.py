@@ -1,9 +1,5 @@
-"""`ada-ground sim`: run the simulated ADA in batch, sweep gains, rerun the validation.
-
-``sim_app`` is the group; other modules add commands to it (e.g. ``sim serve`` from
-``ada_ground/cli/sim_serve.py``: ``from ada_ground.cli.sim import sim_app`` then
-``@sim_app.command("serve")``, imported before :func:`register` runs).
-"""
+"""`ada-ground sim`: run the simulated ADA in batch, sweep gains, rerun the validation,
+and serve it (``sim serve``, in :mod:`ada_ground.cli.sim_serve`)."""
 
 from __future__ import annotations
 
@@ -12,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from ada_ground.cli.sim_serve import serve
 from ada_ground.errors import UsageError
 
 HELP = "Run the simulated ADA: batch dives, sweeps, or serve it on TCP / a pty"
@@ -19,9 +16,6 @@ HELP = "Run the simulated ADA: batch dives, sweeps, or serve it on TCP / a pty"
 sim_app = typer.Typer(name="sim", help=HELP, no_args_is_help=True, add_completion=False,
                       pretty_exceptions_enable=False)
 
-PLAN_OPT = typer.Option(..., "--plan", help="plan file (TOML), e.g. plans/hold.toml",
-                        exists=False, dir_okay=False)
-OUT_OPT = typer.Option(..., "--out", help="output folder (one log folder per trial)")
 
 
 def _check_choice(name: str, value: str | None, allowed: tuple[str, ...]) -> str | None:
@@ -30,12 +24,16 @@ def _check_choice(name: str, value: str | None, allowed: tuple[str, ...]) -> str
     return value
 
 
-PlanOpt = Annotated[Path, typer.Option("--plan", help="plan file (TOML), e.g. plans/hold.toml")]
+PLAN_HELP = "a shipped plan (hold, sine, waves, hold-2017, sine-2017) or a plan file (TOML)"
+PlanOpt = Annotated[str, typer.Option("--plan", help=PLAN_HELP)]
 OutOpt = Annotated[Path, typer.Option("--out", help="output folder (one log folder per trial)")]
 ControllerOpt = Annotated[str | None, typer.Option("--controller", help="fl | affl")]
 PersOpt = Annotated[str | None, typer.Option("--personality", help="paper | ada-affl-2017")]
 TrialsOpt = Annotated[int | None, typer.Option("--trials", min=1, help="number of dives")]
 SeedOpt = Annotated[int | None, typer.Option("--seed", min=0, help="random seed")]
+
+
+sim_app.command("serve")(serve)
 
 
 @sim_app.command("run")
@@ -65,7 +63,7 @@ def run(plan: PlanOpt, out: OutOpt, controller: ControllerOpt = None,
 
 
 @sim_app.command("sweep")
-def sweep(plan: Annotated[list[Path], typer.Option("--plan", help="plan file(s); repeat")],
+def sweep(plan: Annotated[list[str], typer.Option("--plan", help=PLAN_HELP + "; repeat")],
           grid: Annotated[list[str], typer.Option(
               "--grid", help="NAME=v1,v2,... parameter values; repeat")],
           personality: Annotated[str, typer.Option("--personality")] = "paper",
@@ -77,8 +75,8 @@ def sweep(plan: Annotated[list[Path], typer.Option("--plan", help="plan file(s);
     from rich.console import Console
     from rich.table import Table
 
+    from ada_ground.experiments.sweep import parse_grid, run_sweep
     from ada_ground.sim.plan import load_plan
-    from ada_ground.sim.sweep import parse_grid, run_sweep
 
     _check_choice("personality", personality, ("paper", "ada-affl-2017"))
     plans = [load_plan(p) for p in plan]
@@ -101,7 +99,7 @@ def validate(out: Annotated[Path, typer.Option("--out")] = Path("docs/validation
                  "--seed", min=0, help="one seed for every plan (default: each plan's own)")
              ] = None) -> None:
     """Rerun the paper's three experiments and write the validation report."""
-    from ada_ground.sim.validate import write_report
+    from ada_ground.experiments.validate import write_report
 
     write_report(out, trials=trials, seed=seed)
     typer.echo(f"wrote {out}")
@@ -109,7 +107,4 @@ def validate(out: Annotated[Path, typer.Option("--out")] = Path("docs/validation
 
 def register(app: typer.Typer) -> None:
     """Add `sim` (run, sweep, validate, and serve from sim_serve.py) to the main app."""
-    from ada_ground.cli import sim_serve
-
-    sim_serve.hook()
     app.add_typer(sim_app, name="sim", help=HELP)
