@@ -142,3 +142,25 @@ def test_firmware_on_the_emulated_m4_dives_and_its_logs_download_bit_exact(firmw
     assert "FAULT" not in console
     stacks = [int(s) for s in re.findall(r"stack=(\d+)", console)]
     assert stacks and max(stacks) < 8 * 1024  # the Teensy budget's stack reserve
+
+
+def test_firmware_on_the_emulated_m4_sleeps_between_events_and_keeps_40_hz(firmware_board):
+    """Asleep (WFI) between loops, step pulses and bytes, woken by the board's alarm
+    timer: the loop count follows the wall clock at 40 Hz (an alarm that never fires
+    stalls it), and the time awake is a small part of each period (a board that polls
+    is awake all of it)."""
+    def loops() -> tuple[int, float]:
+        rows = re.findall(r" k=(\d+) state=\d+ max_ticks=\d+ loop_ticks=\d+ sum_ticks=(\d+)",
+                          firmware_board.console())
+        return int(rows[-1][0]), int(rows[-1][1]) / (40 * 0.025 * 25e6)
+
+    deadline = time.monotonic() + 10
+    while "LOOPS" not in firmware_board.console() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    k0, _ = loops()
+    t0 = time.monotonic()
+    time.sleep(3.0)
+    k1, awake = loops()
+    wall_loops = (time.monotonic() - t0) * 40
+    assert wall_loops - 80 <= k1 - k0 <= wall_loops + 40  # reports come every 40 loops
+    assert awake < 0.2, f"awake {awake:.0%} of the last 40 periods"

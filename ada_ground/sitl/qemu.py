@@ -55,7 +55,7 @@ class QemuBoard:
             "-serial", f"file:{self.console_path}",
         ]
         if self.icount:
-            cmd += ["-icount", "shift=0,align=off,sleep=off"]
+            cmd += ["-icount", "shift=0,align=off,sleep=on"]
         return cmd
 
     def start(self, timeout_s: float = 10.0) -> QemuBoard:

@@ -28,6 +28,7 @@ Ring<board::TX_RING_BYTES> tx;
 volatile uint32_t rx_overruns = 0;
 uint32_t timer_last = 0;
 uint64_t timer_acc = 0;
+uint64_t slept_acc = 0;
 
 inline uint32_t irq_save() {
     uint32_t primask;
@@ -107,27 +108,35 @@ size_t serial_tx_free() { return tx.free(); }
 
 size_t serial_rx_pending() { return rx.used(); }
 
-void sleep_until(uint64_t at_us) {
+void sleep_until_ticks(uint64_t at_ticks, bool unless_rx) {
+    // Interrupts stay masked from the check to the WFI, so a byte or the alarm that comes
+    // in between is not served before the sleep (which would then wait for the next
+    // one): WFI wakes on a pending interrupt even while PRIMASK masks it (ARMv7-M ARM
+    // B1.5.19), and the handler runs once PRIMASK is cleared after it.
     asm volatile("cpsid i" ::: "memory");
-    uint64_t now = micros();
-    if (rx.used() == 0 && at_us > now) {
-        uint64_t ticks = (at_us - now) * (mps2::SYSCLK_HZ / 1000000u);
+    const uint64_t now = timer_ticks();
+    if (!(unless_rx && rx.used() != 0) && at_ticks > now) {
+        const uint64_t ticks = at_ticks - now;
         mps2::TIMER1->ctrl = 0;
         mps2::TIMER1->intstatus = 1;
-        mps2::TIMER1->value = ticks > 0xFFFFFFF0u ? 0xFFFFFFF0u : static_cast<uint32_t>(ticks);
-        mps2::TIMER1->reload = 0xFFFFFFFFu;
+        // Writing RELOAD also sets VALUE (DDI0479 4.4.2): the alarm is the reload value
+        // itself, and the handler stops the timer at its first zero (one shot). Writing
+        // VALUE first and RELOAD after set every alarm to 2^32 ticks (172 s): the stall.
+        mps2::TIMER1->reload = ticks > 0xFFFFFFF0u ? 0xFFFFFFF0u : static_cast<uint32_t>(ticks);
         mps2::TIMER1->ctrl = 1u | (1u << 3);  // enable, interrupt at zero
-        // QEMU does not wake a WFI for an interrupt masked by PRIMASK, so interrupts are
-        // on while asleep; one that comes between the check and the WFI is served first
-        // and the alarm (at most one loop away) ends the sleep.
-        asm volatile("cpsie i" ::: "memory");
-        asm volatile("wfi" ::: "memory");
-        return;
+        asm volatile("dsb\n wfi" ::: "memory");
+        slept_acc += timer_ticks() - now;  // the handler that woke us runs after this
     }
-    asm volatile("cpsie i" ::: "memory");
+    asm volatile("cpsie i\n isb" ::: "memory");
+}
+
+void sleep_until(uint64_t at_us) {
+    sleep_until_ticks(at_us * (mps2::SYSCLK_HZ / 1000000u), true);
 }
 
 uint32_t serial_rx_overruns() { return rx_overruns; }
+
+uint64_t slept_ticks() { return slept_acc; }
 
 uint64_t timer_ticks() {
     uint32_t primask = irq_save();

@@ -23,6 +23,10 @@ size_t serial_rx_pending();  // bytes waiting in the RX ring
 // Sleep (WFI) until an interrupt: a received or sent byte, or the alarm at `at_us`.
 // Returns at once if bytes are already waiting.
 void sleep_until(uint64_t at_us);
+// The same at timer-tick resolution; with `unless_rx` false it sleeps even while bytes
+// wait (a delay: they are read after it, as on the Teensy).
+void sleep_until_ticks(uint64_t at_ticks, bool unless_rx);
+uint64_t slept_ticks();  // timer ticks spent asleep (sleep_until*) since init()
 
 uint64_t micros();     // since init(), from the 25 MHz timer; wraps never
 uint64_t timer_ticks();  // raw 25 MHz ticks since init() (icount: 40 ns each)

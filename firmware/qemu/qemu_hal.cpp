@@ -38,10 +38,17 @@ void QemuHal::begin() {
 uint32_t QemuHal::micros() { return static_cast<uint32_t>(board::micros()); }
 
 void QemuHal::delay_us(uint32_t us) {
+    // Asleep, not spinning: on the Teensy the CPU spins through the wait, but that is
+    // time, not work; counted apart (delay_ticks), it is not counted as instructions,
+    // and under QEMU's icount a spin of the MS5803's 18 ms a loop would run the board
+    // many times slower than real time.
     const uint64_t start = board::timer_ticks();
     const uint64_t end = start + static_cast<uint64_t>(us) * (mps2::SYSCLK_HZ / 1000000u);
     uint64_t now = start;
-    while (now < end) now = board::timer_ticks();
+    while (now < end) {
+        board::sleep_until_ticks(end, false);  // a byte's interrupt wakes it early
+        now = board::timer_ticks();
+    }
     delay_ticks_ += now - start;
 }
 

@@ -35,8 +35,8 @@ public:
     void reboot() override;
 
     const Rack& rack() const { return rack_; }
-    // Timer ticks spent busy-waiting in delay_us (and so in stepper_pulse) since boot:
-    // not work, and on the Teensy a different number of instructions.
+    // Timer ticks spent in delay_us (and so in stepper_pulse) since boot, asleep but for
+    // the handlers of bytes that came meanwhile; the Teensy spins through the same time.
     uint64_t delay_ticks() const { return delay_ticks_; }
     const Ms5803& sensor() const { return sensor_; }
 
