@@ -131,6 +131,7 @@ class SitlAgent:
         for i, w in enumerate(prom):
             cfg.prom[i] = int(w) & 0xFFFF
         cfg.tx_buffer_bytes = int(tx_buffer_bytes)
+        self.config = cfg  # what the firmware was made with (a loop-cost trace replays it)
         self.io = SitlIo()
         self._h = self._lib.sitl_new(ctypes.byref(cfg), ctypes.byref(self.io))
         if not self._h:
