@@ -36,7 +36,7 @@ def test_the_teensy_build_fits_the_teensy_31s_flash_and_ram():
     linked with newlib and libgcc: flash and static RAM (both RAM logs, the MAVLink
     buffers, everything static) plus the Teensyduino estimate, the parameter store and
     an 8 KB stack reserve stay within 256 KB / 64 KB. Prints the figures."""
-    require_tools("arm-none-eabi-g++")
+    require_tools("arm-none-eabi-gcc")
     from ada_ground.sitl.teensy import budget
 
     b = budget()

@@ -20,7 +20,7 @@ from tests._arm import require_tools
 
 @pytest.fixture(scope="module")
 def echo_elf():
-    require_tools("arm-none-eabi-g++", "qemu-system-arm")
+    require_tools("arm-none-eabi-gcc", "qemu-system-arm")
     return build_elf(qemu_echo_build())
 
 
@@ -88,7 +88,7 @@ def _ada_ground(*args: str, timeout_s: float = 120) -> subprocess.CompletedProce
 
 @pytest.fixture(scope="module")
 def firmware_board(tmp_path_factory):
-    require_tools("arm-none-eabi-g++", "qemu-system-arm")
+    require_tools("arm-none-eabi-gcc", "qemu-system-arm")
     elf = build_elf(qemu_firmware_build())
     with QemuBoard(elf, tmp_path_factory.mktemp("qemu") / "console.txt") as board:
         yield board

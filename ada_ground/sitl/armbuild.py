@@ -22,7 +22,10 @@ FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware"
 QEMU_DIR = FIRMWARE_DIR / "qemu"
 TEENSY_DIR = FIRMWARE_DIR / "teensy"
 
-ARM_CXX = "arm-none-eabi-g++"
+#: The C driver compiles the C++ sources (by their suffix) and links without libstdc++:
+#: the firmware uses none of it, and Debian's libstdc++-arm-none-eabi-newlib (300 MB to
+#: download) is only recommended by libnewlib-arm-none-eabi, so CI does not install it.
+ARM_CC = "arm-none-eabi-gcc"
 ARM_APT_PACKAGES = ("gcc-arm-none-eabi", "libnewlib-arm-none-eabi")
 
 #: The Teensy 3.1's memories (MK20DX256VLH7): program flash and SRAM.
@@ -78,11 +81,12 @@ class ArmBuild:
     defines: tuple[str, ...] = ()
     linker_script: Path | None = None
     extra_link_flags: tuple[str, ...] = ()
+    cpu_flags: tuple[str, ...] = CPU_FLAGS
 
     def key(self) -> str:
         """Hash of every input and flag: the cache key."""
         h = hashlib.sha256()
-        for part in (self.name, *CPU_FLAGS, *CXX_FLAGS, *LINK_FLAGS, *self.defines,
+        for part in (self.name, *self.cpu_flags, *CXX_FLAGS, *LINK_FLAGS, *self.defines,
                      *self.extra_link_flags, *map(str, self.include_dirs)):
             h.update(part.encode() + b"\0")
         files = [*self.sources, *self.headers]
@@ -117,7 +121,7 @@ def cache_dir() -> Path:
 
 def build_elf(build: ArmBuild, out_root: Path | None = None) -> Path:
     """Compile and link ``build``; return the ELF path (cached by :meth:`ArmBuild.key`)."""
-    cxx = require_tool(ARM_CXX, ARM_APT_PACKAGES)
+    cxx = require_tool(ARM_CC, ARM_APT_PACKAGES)
     out_dir = (out_root or cache_dir()) / f"{build.name}-{build.key()}"
     elf = out_dir / f"{build.name}.elf"
     if elf.is_file():
@@ -126,7 +130,7 @@ def build_elf(build: ArmBuild, out_root: Path | None = None) -> Path:
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
     cmd = [
-        cxx, *CPU_FLAGS, *CXX_FLAGS,
+        cxx, *build.cpu_flags, *CXX_FLAGS,
         *(f"-I{d}" for d in build.include_dirs),
         *(f"-D{d}" for d in build.defines),
         *map(str, build.sources),
