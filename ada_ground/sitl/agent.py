@@ -9,8 +9,8 @@ Each :meth:`step` is one 40 Hz loop: the MS5803 counts of the plant now (the raw
 SimAgent(raw_sensor=True), same generator and draws) go to the firmware, the firmware
 runs its loop and the loop's 25 ms (its step pulses move the simulated rack), and the
 plant advances with the rack's volume. Two compiled calls per loop, nothing else.
-Serial bytes go through the simulated UART's buffers; the firmware keeps its own clock
-(agent time), so :meth:`tick` is ignored.
+Serial bytes go through the simulated UART's buffers; the loop runs on agent time, the
+link (heartbeat, telemetry rate, signing clock) on the clock :meth:`tick` gives.
 """
 
 from __future__ import annotations
@@ -19,13 +19,12 @@ import ctypes
 import zlib
 from collections.abc import Mapping
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
-from ada_ground.atomic import write_atomic
 from ada_ground.control.hardware import DT_S
 from ada_ground.control.personality import AFFL_2017, personality_code
+from ada_ground.link.flash import Flash
 from ada_ground.sim.agent import plant_config
 from ada_ground.sim.ms5803 import PROM_DEFAULT, check_prom
 from ada_ground.sitl import lockstep
@@ -51,14 +50,14 @@ class SitlIo(ctypes.Structure):
 
     _fields_ = [("d1", ctypes.c_uint32), ("d2", ctypes.c_uint32),
                 ("fault_end_switch", ctypes.c_int32), ("fault_adc_zero", ctypes.c_int32),
-                ("t_us", ctypes.c_uint64)] + [
+                ("link_us", ctypes.c_uint64), ("t_us", ctypes.c_uint64)] + [
         (n, ctypes.c_int32) for n in ("state", "mode", "count", "rack_pos", "rack_pos_start",
                                       "osr", "faults", "p_pa", "temp_cdeg", "sens_osr")] + [
         (n, ctypes.c_float) for n in ("z_m", "zdot_m_s", "zddot_m_s2", "z_d_m", "sigma_m_s2",
                                       "d_hat_n_s", "alpha_cmd_deg", "gamma_deg")] + [
         (n, ctypes.c_uint32) for n in ("loops", "store_saves", "reboots", "conversions",
                                        "frames_ok", "crc_errors", "bad_signatures",
-                                       "replies_dropped")]
+                                       "replies_dropped")] + [("signing", ctypes.c_int32)]
 
 
 class SitlConfig(ctypes.Structure):
@@ -104,7 +103,7 @@ class SitlAgent:
     def __init__(self, params: Mapping[str, float] | None = None, *,
                  personality: str = "paper", plant: Mapping[str, float] | None = None,
                  seed: int = 0, prom: tuple[int, ...] = PROM_DEFAULT,
-                 flash: str | Path | None = None, build: str | None = None,
+                 flash: Flash | None = None, build: str | None = None,
                  uid: int | None = None, tx_buffer_bytes: int = 512) -> None:
         self._lib = library()
         self.personality = personality
@@ -119,7 +118,7 @@ class SitlAgent:
         self._draws = np.zeros(0)
         self._next = 0
         self._noise = {int(o): (sp, st) for o, sp, st in lockstep.noise_table()}
-        self._flash = Path(flash) if flash is not None else None
+        self._flash = flash
         cfg = SitlConfig()
         cfg.personality = 1 if self._pers == AFFL_2017 else 0
         cfg.build = self.build.encode("ascii", "replace")[:8]
@@ -136,9 +135,9 @@ class SitlAgent:
         self._h = self._lib.sitl_new(ctypes.byref(cfg), ctypes.byref(self.io))
         if not self._h:
             raise SitlError("the SITL firmware could not be created")
-        if self._flash is not None and self._flash.is_file():
-            raw = self._flash.read_bytes()
-            if len(raw) == STORE_BYTES:
+        if self._flash is not None:
+            raw = self._flash.read()
+            if len(raw) == STORE_BYTES:  # anything else (empty, another agent's) is blank
                 self._lib.sitl_store_load(self._h, (ctypes.c_uint8 * STORE_BYTES)(*raw))
         self._buf = (ctypes.c_uint8 * READ_CHUNK)()
         self._loops = 0
@@ -161,7 +160,9 @@ class SitlAgent:
         return self._loops * DT_S
 
     def tick(self, now_s: float) -> None:
-        """The link's clock: the firmware keeps its own (agent time), so nothing to do."""
+        """The link's clock (wall time behind a port): the firmware's heartbeat, telemetry
+        rate and signing clock follow it (HAL link_micros), its loop keeps agent time."""
+        self.io.link_us = max(1, int(now_s * 1e6))
 
     def receive_data(self, data: bytes) -> None:
         """Bytes from the ground into the firmware's UART."""
@@ -239,6 +240,11 @@ class SitlAgent:
         return DiveState(self.io.state)
 
     @property
+    def signing(self) -> bool:
+        """True once a key is installed (SETUP_SIGNING)."""
+        return bool(self.io.signing)
+
+    @property
     def params(self) -> dict[str, float]:
         """The values the firmware holds (float32, as it stores them)."""
         vals = (ctypes.c_float * len(PARAMS))()
@@ -308,7 +314,7 @@ class SitlAgent:
     def _persist(self) -> None:
         self._saves = self.io.store_saves
         if self._flash is not None:
-            write_atomic(self._flash, self.store_image(), mode=0o600)
+            self._flash.write(self.store_image())
 
 
 def check_prom_words(prom: tuple[int, ...]) -> tuple[int, ...]:

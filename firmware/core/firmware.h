@@ -67,6 +67,7 @@ class Firmware {
   Logs &logs() { return logs_; }
   uint32_t loops() const { return k_; }
   bool reboot_requested() const { return reboot_pending_; }
+  bool signing() const { return keyed_; }
 
   // link statistics (what the agent received)
   uint32_t frames_ok = 0, crc_errors = 0, bad_signatures = 0, replies_dropped = 0;
@@ -141,7 +142,7 @@ class Firmware {
   int32_t p0_pa_ = 0;
   bool p0_pending_ = true;    // the first reading after boot is the depth zero
   int32_t last_p_pa_ = 0;
-  uint32_t loop_start_us_ = 0, dive_start_us_ = 0;
+  uint32_t loop_start_us_ = 0, dive_start_us_ = 0, next_loop_us_ = 0;
   bool loop_open_ = false;    // a loop whose step train is still running
   bool record_pending_ = false;
   LoopRecord rec_{};
@@ -158,9 +159,7 @@ class Firmware {
   mavlink_signing_t signing_{};
   mavlink_signing_streams_t streams_{};
   bool keyed_ = false;
-  uint64_t clock_hi_ = 0;
-  uint32_t clock_last_ = 0;
-  uint64_t sign_origin_us_ = 0, sign_origin_ts_ = 0;
+  uint64_t sign_last_us_ = 0, sign_rem_us_ = 0;
   uint8_t reply_ring_[REPLY_RING_BYTES];
   int reply_head_ = 0, reply_len_ = 0;
   uint8_t frame_[MAVLINK_MAX_PACKET_LEN];
