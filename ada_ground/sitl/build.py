@@ -18,6 +18,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ada_ground.errors import AdaGroundError
+from ada_ground.sitl.errors import BuildError, SitlError  # noqa: F401 (SitlError re-exported)
 
 CXX_ENV = "ADA_CXX"  # the compiler to use (default: c++, then g++)
 CACHE_ENV = "ADA_SITL_CACHE"
@@ -27,14 +28,6 @@ FLAGS = ("-std=c++17", "-O2", "-fno-exceptions", "-fno-rtti", "-ffp-contract=off
          "-shared")
 LIBS = ("-lz",)
 SOURCE_GLOBS = ("core/*.h", "core/*.cpp", "hal/*.h", "sitl/*.h", "sitl/*.cpp")
-
-
-class SitlError(AdaGroundError):
-    """The SITL firmware cannot be built or driven."""
-
-
-class BuildError(SitlError):
-    """Building the SITL library failed (no compiler, a compile error)."""
 
 
 def firmware_source_dir() -> Path:

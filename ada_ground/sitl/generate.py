@@ -21,6 +21,7 @@ import numpy as np
 from ada_ground.control import hardware as hw
 from ada_ground.control.fuzzy import DC_2017, N_2017
 from ada_ground.sim.agent import WAIT_AFTER_HOMING_LOOPS
+from ada_ground.sitl.errors import BuildError
 from firmware_protocol import eeprom_v1, eeprom_v2, ramlog
 from firmware_protocol import mavlink as profile
 from firmware_protocol.builds import FACTORY_2017
@@ -152,8 +153,6 @@ def common_xml() -> Path:
 
     path = Path(pymavlink.__file__).parent / "dialects" / "v20" / "common.xml"
     if not path.is_file():
-        from ada_ground.sitl.build import BuildError
-
         raise BuildError(f"pymavlink has no {path}: cannot generate the MAVLink C headers")
     return path
 
@@ -176,8 +175,6 @@ def generate(out_dir: Path) -> None:
            f"--output={out_dir / MAVLINK_DIR}", str(common_xml())]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode != 0 or not (out_dir / MAVLINK_DIR / "common" / "mavlink.h").is_file():
-        from ada_ground.sitl.build import BuildError
-
         tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
         raise BuildError(f"mavgen failed: {tail[0]}")
 
