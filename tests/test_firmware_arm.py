@@ -7,8 +7,8 @@ from __future__ import annotations
 import re
 import subprocess
 
-from ada_ground.sitl.armbuild import TEENSY_DIR, mavlink_headers
-from ada_ground.sitl.fuzzbuild import TOOLS_DIR, build_host
+from ada_ground.sitl.armbuild import fw, generated_dir
+from ada_ground.sitl.fuzzbuild import build_host
 from tests._arm import require_tools
 
 
@@ -20,8 +20,8 @@ def test_flash_store_keeps_the_last_complete_record_through_a_power_cut_at_every
     require_tools("clang++")
     exe = build_host(
         "flash_store_check",
-        (TOOLS_DIR / "flash_store_check.cpp", TEENSY_DIR / "flash_store.cpp"),
-        (TEENSY_DIR, mavlink_headers() / "mavlink"),
+        (fw("tools") / "flash_store_check.cpp", fw("teensy") / "flash_store.cpp"),
+        (fw("teensy"), generated_dir() / "mavlink"),
     )
     proc = subprocess.run([str(exe)], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -57,8 +57,7 @@ def test_the_sketch_folder_holds_everything_teensyduino_needs(tmp_path):
     assert {"ada_teensy.ino", "teensy_hal.cpp", "firmware.h", "hal.h", "ada_facts.h",
             "crc32_table.h", "mavlink_types.h"} <= names
     assert "Arduino.h" not in names
-    ours = {p.name for d in (TEENSY_DIR, TEENSY_DIR.parent / "core", TEENSY_DIR.parent / "hal")
-            for p in d.glob("*.[ch]*")}
+    ours = {p.name for d in (fw("teensy"), fw("core"), fw("hal")) for p in d.glob("*.[ch]*")}
     for src in (sketch / n for n in ours):
         for inc in re.findall(r'#include "([^"]+)"', src.read_text()):
             assert (sketch / inc).is_file(), f"{src.name}: {inc}"

@@ -11,12 +11,10 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from ada_ground.sitl.armbuild import FIRMWARE_DIR, FirmwareBuildError, cache_dir, require_tool
+from ada_ground.sitl.armbuild import FirmwareBuildError, cache_dir, fw, require_tool
 
 CLANG = "clang++"
 CLANG_APT_PACKAGES = ("clang", "libclang-rt-14-dev")
-FUZZ_DIR = FIRMWARE_DIR / "fuzz"
-TOOLS_DIR = FIRMWARE_DIR / "tools"
 
 SANITIZE = "-fsanitize=address,undefined"
 HOST_FLAGS = (
@@ -78,9 +76,9 @@ def build_fuzzer(name: str) -> Path:
     from ada_ground.sitl import armbuild as ab
 
     gen = ab.generated_dir()
-    sources = (*ab.core_sources(), FUZZ_DIR / f"{name}.cpp", ab.QEMU_DIR / "ms5803_stub.cpp",
-               ab.QEMU_DIR / "rack_stub.cpp")
-    includes = (FUZZ_DIR, ab.QEMU_DIR, ab.CORE_DIR, ab.HAL_DIR, gen, gen / "mavlink")
+    sources = (*ab.core_sources(), fw("fuzz") / f"{name}.cpp", ab.fw("qemu") / "ms5803_stub.cpp",
+               ab.fw("qemu") / "rack_stub.cpp")
+    includes = (fw("fuzz"), ab.fw("qemu"), ab.fw("core"), ab.fw("hal"), gen, gen / "mavlink")
     return build_host(name, sources, includes, fuzzer=True, link_flags=("-lz",))
 
 

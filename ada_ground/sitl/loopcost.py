@@ -25,7 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ada_ground.sitl import armbuild as ab
-from ada_ground.sitl.build import FLAGS, LIBS, SitlError, firmware_source_dir, library_path
+from ada_ground.sitl.build import FLAGS, LIBS, library_path
+from ada_ground.sitl.errors import SitlError
 from ada_ground.sitl.looptrace import Trace
 from ada_ground.sitl.qemu import INSNS_PER_TICK_ICOUNT, QemuBoard
 
@@ -47,10 +48,6 @@ class Counts:
     per_period: tuple[int, ...]
 
 
-def _tools_dir() -> Path:
-    return firmware_source_dir() / "tools"
-
-
 def _check_replay(text: str, trace: Trace, build: str) -> None:
     m = _REPLAY.search(text)
     if m is None:
@@ -64,10 +61,10 @@ def _check_replay(text: str, trace: Trace, build: str) -> None:
 def host_player() -> Path:
     """``replay_host`` linked against the SITL library (built on first use, cached)."""
     lib = library_path()
-    tools = _tools_dir()
+    tools = ab.fw("tools")
     src = [tools / "replay.cpp", tools / "replay_host.cpp"]
     h = hashlib.sha256(str(lib).encode())
-    for f in (*src, tools / "replay.h", firmware_source_dir() / "sitl" / "sitl.h"):
+    for f in (*src, tools / "replay.h", ab.fw("sitl") / "sitl.h"):
         h.update(f.read_bytes())
     out = ab.cache_dir() / f"replay-host-{h.hexdigest()[:20]}" / "replay_host"
     if out.is_file():
@@ -78,7 +75,7 @@ def host_player() -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f"replay_host.tmp-{os.getpid()}")
     flags = [f for f in FLAGS if f not in ("-shared", "-fPIC")]
-    cmd = [cxx, *flags, f"-I{firmware_source_dir() / 'sitl'}", f"-I{tools}", *map(str, src),
+    cmd = [cxx, *flags, f"-I{ab.fw('sitl')}", f"-I{tools}", *map(str, src),
            str(lib), f"-Wl,-rpath,{lib.parent}", *LIBS, "-o", str(tmp)]
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
@@ -131,18 +128,18 @@ def _trace_source(trace_file: Path) -> Path:
 def qemu_replay_build(trace_file: Path) -> ab.ArmBuild:
     """Core + the SITL's HAL + the player, for the emulated board, with the trace."""
     gen = ab.generated_dir()
-    tools = _tools_dir()
-    sitl = firmware_source_dir() / "sitl"
+    tools = ab.fw("tools")
+    sitl = ab.fw("sitl")
     board = ("startup.cpp", "console.cpp", "board.cpp")
     return ab.ArmBuild(
         name="qemu-replay",
         sources=(*ab.core_sources(), sitl / "sitl.cpp", tools / "replay.cpp",
-                 tools / "replay_qemu.cpp", *(ab.QEMU_DIR / s for s in board),
+                 tools / "replay_qemu.cpp", *(ab.fw("qemu") / s for s in board),
                  _trace_source(trace_file)),
-        include_dirs=(tools / "arm_shim", ab.QEMU_DIR, ab.TEENSY_DIR, ab.CORE_DIR, ab.HAL_DIR,
-                      sitl, tools, gen, gen / "mavlink"),
+        include_dirs=(tools / "arm_shim", *map(ab.fw, ("qemu", "teensy", "core", "hal")), sitl,
+                      tools, gen, gen / "mavlink"),
         headers=(trace_file,),
-        linker_script=ab.QEMU_DIR / "mps2_an386.ld",
+        linker_script=ab.fw("qemu") / "mps2_an386.ld",
         # Without Teensyduino's -fsingle-precision-constant: with it the core's double
         # constants become float and the ARM build computes other floats than the host
         # build (the sine profile's first differing byte comes within seconds), so the

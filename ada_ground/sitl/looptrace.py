@@ -14,16 +14,16 @@ from __future__ import annotations
 
 import struct
 import zlib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from ada_ground.control.hardware import DT_S
+from ada_ground.link.events import Event
 from ada_ground.link.logops import LogDownload, LogList, LogTransfer
 from ada_ground.link.ops import CommandOp, Op, ParamWrite
 from ada_ground.link.session import Session
 from ada_ground.sitl.agent import SitlAgent
-from ada_ground.sitl.build import SitlError
-from ada_ground.testing.pair import SessionPair
+from ada_ground.sitl.errors import SitlError
 from firmware_protocol.dive import DiveState
 from firmware_protocol.mavlink import Command
 from firmware_protocol.wire import BITS_PER_BYTE, DEFAULT_BAUD
@@ -82,13 +82,6 @@ class _Recorder:
     def now_s(self) -> float:
         return self.agent.now_s
 
-    @property
-    def dt_s(self) -> float:
-        return self.agent.dt_s
-
-    def tick(self, now_s: float) -> None:
-        self.agent.tick(now_s)
-
     def receive_data(self, data: bytes) -> None:
         for i in range(0, len(data), _U16_MAX):
             chunk = data[i:i + _U16_MAX]
@@ -131,36 +124,68 @@ def _header(agent: SitlAgent) -> bytes:
     return b"ADAT" + struct.pack("<II", TRACE_VERSION, len(cfg)) + cfg
 
 
+@dataclass
+class _Session:
+    """The ground's link core and the recorded firmware, one 40 Hz loop at a time: the
+    loop, then the ground's bytes up and one loop's wire bytes down."""
+
+    ground: Session
+    rec: _Recorder
+    name: str
+
+    def loop(self) -> list[Event]:
+        self.rec.step()
+        now = self.rec.now_s
+        self.ground.tick(now)
+        up = self.ground.data_to_send()
+        if up:
+            self.rec.receive_data(up)
+        self.ground.receive_data(self.rec.data_to_send())
+        return self.ground.events()
+
+    def run(self, seconds: float, until: Callable[[], bool] = lambda: False) -> bool:
+        for _ in range(round(seconds / DT_S)):
+            if until():
+                return True
+            self.loop()
+        return until()
+
+    def op(self, op: Op, max_s: float = 30.0) -> Op:
+        """Drive ``op`` to its end; SitlError if it fails (the trace would not be the
+        session it claims)."""
+        op.start(self.rec.now_s)
+        for _ in range(round(max_s / DT_S)):
+            for ev in self.loop():
+                op.handle(ev)
+            op.tick(self.rec.now_s)
+            if op.finished:
+                break
+        if not op.done:
+            raise SitlError(f"loop-cost scenario {self.name}: {op.error or 'no answer'}")
+        return op
+
+
 def record(scenario: Scenario) -> Trace:
-    """Run ``scenario`` against the SITL firmware and return its trace (SitlError if an
-    operation of the session fails: the trace would not be the session it claims)."""
+    """Run ``scenario`` against the SITL firmware and return its trace."""
     agent = SitlAgent(personality=scenario.personality, seed=scenario.seed)
     rec = _Recorder(agent)
     rec.out += _header(agent)
-    pair = SessionPair(Session(), rec)  # type: ignore[arg-type]  # an agent endpoint
-
-    def run(op: Op, max_s: float = 30.0) -> Op:
-        pair.run_op(op, max_s=max_s)
-        if op.error:
-            raise SitlError(f"loop-cost scenario {scenario.name}: {op.error}")
-        return op
-
-    pair.run(1.0)  # boot, first heartbeats
+    s = _Session(Session(), rec, scenario.name)
+    s.run(1.0)  # boot, first heartbeats
     for name, value in scenario.params:
-        run(ParamWrite(pair.ground, name, value))
-    run(CommandOp(pair.ground, Command.ARM_DISARM, 1.0))
-    run(CommandOp(pair.ground, Command.START_DIVE))
-    if not pair.run_until(lambda: agent.state == DiveState.SURFACED,
-                          max_s=scenario.surface_wait_s):
+        s.op(ParamWrite(s.ground, name, value))
+    s.op(CommandOp(s.ground, Command.ARM_DISARM, 1.0))
+    s.op(CommandOp(s.ground, Command.START_DIVE))
+    if not s.run(scenario.surface_wait_s, until=lambda: agent.state == DiveState.SURFACED):
         raise SitlError(f"loop-cost scenario {scenario.name}: no surfacing in "
                         f"{scenario.surface_wait_s:g} s")
-    pair.run(1.0)
-    listing = run(LogList(pair.ground))
+    s.run(1.0)
+    listing = s.op(LogList(s.ground))
     rec.transfer = True
     for info in listing.result():
-        run(LogDownload(pair.ground, LogTransfer(info.log_id, info.size_bytes)), max_s=120.0)
+        s.op(LogDownload(s.ground, LogTransfer(info.log_id, info.size_bytes)), max_s=120.0)
     rec.transfer = False
-    pair.run(1.0)
+    s.run(1.0)
     rec.end_period()
     io = agent.io
     rec.out += b"Z" + struct.pack("<IIIi", io.loops, rec.total_out, rec.crc_out, io.state)

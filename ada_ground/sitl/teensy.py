@@ -82,9 +82,9 @@ def export_sketch(out_dir: Path) -> Path:
     tmp = out_dir / f".{SKETCH_NAME}.tmp"
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    for src in (*ab.TEENSY_DIR.glob("*.[ch]*"), *ab.TEENSY_DIR.glob("*.ino"),
-                *ab.CORE_DIR.glob("*.[ch]*"),
-                *ab.HAL_DIR.glob("*.h")):
+    for src in (*ab.fw("teensy").glob("*.[ch]*"), *ab.fw("teensy").glob("*.ino"),
+                *ab.fw("core").glob("*.[ch]*"),
+                *ab.fw("hal").glob("*.h")):
         if src.suffix in (".h", ".cpp", ".ino"):
             # The core reaches the HAL as "../hal/hal.h"; the sketch folder is flat.
             text = src.read_text().replace('#include "../hal/hal.h"', '#include "hal.h"')

@@ -25,7 +25,6 @@ struct Ring {
 
 Ring<board::RX_RING_BYTES> rx;
 Ring<board::TX_RING_BYTES> tx;
-volatile uint32_t rx_overruns = 0;
 uint32_t timer_last = 0;
 uint64_t timer_acc = 0;
 uint64_t slept_acc = 0;
@@ -48,15 +47,18 @@ void tx_kick() {
 
 }  // namespace
 
+// A received byte into the RX ring. With the ring full the byte stays in the UART and
+// its interrupt is masked until serial_read() makes room: QEMU then holds the next bytes
+// back on the socket (it delivers only into an empty UART buffer), so a slow reader
+// loses nothing, as with hardware flow control. (A real UART would overrun here.)
 extern "C" void uart0_rx_isr() {
     mps2::UART0->intstatus = mps2::UART_INT_RX;
     while (mps2::UART0->state & mps2::UART_STATE_RXFULL) {
-        uint8_t b = static_cast<uint8_t>(mps2::UART0->data);
-        if (rx.free() != 0) {
-            rx.push(b);
-        } else {
-            rx_overruns = rx_overruns + 1;
+        if (rx.free() == 0) {
+            mps2::UART0->ctrl = mps2::UART0->ctrl & ~mps2::UART_CTRL_RXIRQ;
+            return;
         }
+        rx.push(static_cast<uint8_t>(mps2::UART0->data));
     }
 }
 
@@ -92,6 +94,10 @@ void init(uint32_t baud) {
 size_t serial_read(uint8_t* dst, size_t max_bytes) {
     size_t n = 0;
     while (n < max_bytes && rx.used() != 0) dst[n++] = rx.pop();
+    if (n != 0 && (mps2::UART0->ctrl & mps2::UART_CTRL_RXIRQ) == 0) {
+        mps2::UART0->ctrl = mps2::UART0->ctrl | mps2::UART_CTRL_RXIRQ;  // room again
+        mps2::nvic_pend(mps2::IRQ_UART0_RX);  // take the byte that waited in the UART
+    }
     return n;
 }
 
@@ -133,8 +139,6 @@ void sleep_until_ticks(uint64_t at_ticks, bool unless_rx) {
 void sleep_until(uint64_t at_us) {
     sleep_until_ticks(at_us * (mps2::SYSCLK_HZ / 1000000u), true);
 }
-
-uint32_t serial_rx_overruns() { return rx_overruns; }
 
 uint64_t slept_ticks() { return slept_acc; }
 

@@ -16,7 +16,6 @@ void init(uint32_t baud);
 size_t serial_read(uint8_t* dst, size_t max_bytes);
 size_t serial_write(const uint8_t* src, size_t n_bytes);
 size_t serial_tx_free();
-uint32_t serial_rx_overruns();  // bytes lost because the RX ring was full
 
 size_t serial_rx_pending();  // bytes waiting in the RX ring
 

@@ -53,6 +53,9 @@ inline volatile uint32_t* const SCB_AIRCR = reinterpret_cast<volatile uint32_t*>
 constexpr uint32_t CCR_DIV_0_TRP = 1u << 4;
 constexpr uint32_t SHCSR_FAULTS_ENABLE = (1u << 16) | (1u << 17) | (1u << 18);  // Mem, Bus, Usage
 
+inline volatile uint32_t* const NVIC_ISPR0 = reinterpret_cast<volatile uint32_t*>(0xE000E200u);
+
 inline void nvic_enable(int irq) { NVIC_ISER0[irq / 32] = 1u << (irq % 32); }
+inline void nvic_pend(int irq) { NVIC_ISPR0[irq / 32] = 1u << (irq % 32); }
 
 }  // namespace mps2
