@@ -125,7 +125,16 @@ def _trace_source(trace_file: Path) -> Path:
     return src
 
 
-def qemu_replay_build(trace_file: Path) -> ab.ArmBuild:
+#: The replay's code generation: Teensyduino's without -fsingle-precision-constant. With
+#: it the core's double literals become float and the ARM build computes other values
+#: than the host build (the sine profile's within seconds: see
+#: tests/test_firmware_loopcost.py), so the replay would leave the recorded path.
+#: Double constants cost more soft-float work, not less.
+REPLAY_CPU_FLAGS = tuple(f for f in ab.CPU_FLAGS if f != "-fsingle-precision-constant")
+
+
+def qemu_replay_build(trace_file: Path,
+                      cpu_flags: tuple[str, ...] = REPLAY_CPU_FLAGS) -> ab.ArmBuild:
     """Core + the SITL's HAL + the player, for the emulated board, with the trace."""
     gen = ab.generated_dir()
     tools = ab.fw("tools")
@@ -140,22 +149,19 @@ def qemu_replay_build(trace_file: Path) -> ab.ArmBuild:
                       tools, gen, gen / "mavlink"),
         headers=(trace_file,),
         linker_script=ab.fw("qemu") / "mps2_an386.ld",
-        # Without Teensyduino's -fsingle-precision-constant: with it the core's double
-        # constants become float and the ARM build computes other floats than the host
-        # build (the sine profile's first differing byte comes within seconds), so the
-        # replay would leave the recorded path. Double constants cost more, not less.
-        cpu_flags=tuple(f for f in ab.CPU_FLAGS if f != "-fsingle-precision-constant"),
+        cpu_flags=cpu_flags,
     )
 
 
-def count_arm(trace: Trace, work: Path, timeout_s: float = 300.0) -> Counts:
+def count_arm(trace: Trace, work: Path, timeout_s: float = 300.0,
+              cpu_flags: tuple[str, ...] = REPLAY_CPU_FLAGS) -> Counts:
     """Per-period instructions of the ARM build on the emulated Cortex-M4 (icount)."""
     work.mkdir(parents=True, exist_ok=True)
     path = ab.cache_dir() / "traces" / f"{hashlib.sha256(trace.data).hexdigest()[:20]}.trace"
     if not path.is_file():  # by content: the same session is built once
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(trace.data)
-    elf = ab.build_elf(qemu_replay_build(path))
+    elf = ab.build_elf(qemu_replay_build(path, cpu_flags))
     console = work / f"qemu-{trace.scenario.name}.txt"
     with QemuBoard(elf, console, icount=True) as board:
         deadline = time.monotonic() + timeout_s
