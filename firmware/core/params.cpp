@@ -13,10 +13,11 @@ ParamCheck param_check(int index, float value) {
   const double v = value;
   if (!isfinite(v)) return ParamCheck::NOT_FINITE;
   if (p.is_int) {
-    if (v != static_cast<double>(static_cast<int64_t>(v))) return ParamCheck::NOT_WHOLE;
+    // compared in double: converting a float beyond the integer's range is undefined
+    if (trunc(v) != v) return ParamCheck::NOT_WHOLE;
     if (p.n_choices) {
       bool found = false;
-      for (int i = 0; i < p.n_choices; ++i) found |= (p.choices[i] == static_cast<int32_t>(v));
+      for (int i = 0; i < p.n_choices; ++i) found |= (static_cast<double>(p.choices[i]) == v);
       if (!found) return ParamCheck::NOT_ALLOWED;
     }
   }
