@@ -146,22 +146,51 @@ def _eeprom_images() -> list[bytes]:
     return images
 
 
+def _store_images() -> list[bytes]:
+    """The persistent area (2 x 512 bytes) as the SITL firmware saved it: after
+    parameter writes, and with a signing key installed too."""
+    from pymavlink.dialects.v20 import common as m
+
+    from ada_ground.sitl.agent import SitlAgent
+
+    mav = m.MAVLink(None, srcSystem=255, srcComponent=190)
+    writes = [m.MAVLink_param_set_message(1, 1, name, value, 9).pack(mav)
+              for name, value in ((b"CTRL_LAMBDA", 0.9), (b"SENS_OSR", 1024.0),
+                                  (b"DIVE_DURATION", 5.0))]
+    images = []
+    for frames in (writes, writes + [_signed_frames()]):
+        agent = SitlAgent()
+        for f in frames:
+            agent.receive_data(f)
+            for _ in range(4):
+                agent.step()
+                agent.data_to_send()
+        images.append(agent.store_image())
+    return images
+
+
 def write_seeds(name: str, corpus: Path) -> int:
-    """The seed corpus of ``name``: every frame alone, all in a row, a signed session, and
-    (fuzz_memory) each EEPROM image with erased slots before the listing and downloads."""
+    """The seed corpus of ``name``: every frame alone, all in a row, a signed session,
+    the log listing and downloads after a dive; (fuzz_memory) each EEPROM image with
+    erased slots and with the slots of a real store, before the listing and downloads."""
     corpus.mkdir(parents=True, exist_ok=True)
     frames = _frames()
-    listing = b"".join(frames[1:2] + frames[12:15])
+    listing = b"".join(frames[1:2] + frames[12:15] + frames[16:17])
     seeds: list[bytes] = []
     if name == "fuzz_link":
         for flags in (0x00, 0x01, 0x0E, 0x10):
             seeds += [bytes([flags]) + f for f in frames]
             seeds.append(bytes([flags]) + b"".join(frames))
         seeds.append(b"\x00" + _signed_frames() + listing)
+        for flags in (0x20, 0x21, 0x2E):  # a dive, then the downloads
+            seeds.append(bytes([flags]) + listing)
+            seeds.append(bytes([flags]) + b"".join(frames[4:6]) + listing)
     else:
+        stores = [b"\xff" * 1024, *_store_images()]
         for image in _eeprom_images():
-            for flags in (0, 1):
-                seeds.append(bytes([flags]) + image + b"\xff" * 1024 + listing)
+            for store in stores:
+                for flags in (0, 1, 2, 4, 5):
+                    seeds.append(bytes([flags]) + image + store + listing)
     for i, s in enumerate(seeds):
         (corpus / f"seed-{i:03d}").write_bytes(s)
     return len(seeds)
