@@ -36,11 +36,12 @@ sitl: $(STAMP)
 validation: $(STAMP)
 	$(BIN)/ada-ground sim validate --out docs/validation.md
 
-# The long fuzz run: 10^5 inputs per decoder (about 20 minutes on 2 cores), then 10^6 inputs
-# per firmware libFuzzer target under ASan + UBSan; exit 1 on a new finding.
+# The long fuzz run: 10^5 inputs per decoder (about 22 minutes on 2 cores), then 10^6 inputs
+# per firmware libFuzzer target under ASan + UBSan, both at once (about 40 minutes);
+# exit 1 on a new finding (docs/reliability.md has the figures).
 fuzz: $(STAMP)
 	$(BIN)/python bench/fuzz.py --inputs 100000 --jobs 2
-	$(BIN)/python -m ada_ground.sitl.fuzzbuild --runs 1000000
+	$(BIN)/python -m ada_ground.sitl.fuzzbuild --runs 1000000 --jobs 2
 
 fuzz-atheris: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[fuzz]'

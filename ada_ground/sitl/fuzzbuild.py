@@ -240,32 +240,35 @@ def run_fuzzer(name: str, work: Path, *, runs: int = 0, max_time_s: int = 0,
 
 
 def main(argv: list[str]) -> int:
-    """``python -m ada_ground.sitl.fuzzbuild [--runs N] [--jobs J] [TARGET ...]``."""
+    """``python -m ada_ground.sitl.fuzzbuild [--runs N] [--jobs J] [TARGET ...]``: the
+    targets side by side, up to J at a time, each its own libFuzzer process."""
     import argparse
     import tempfile
+    from concurrent.futures import ThreadPoolExecutor
 
     ap = argparse.ArgumentParser(prog="python -m ada_ground.sitl.fuzzbuild")
     ap.add_argument("--runs", type=int, default=1_000_000, help="inputs per target")
-    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--jobs", type=int, default=1, help="targets run at once")
     ap.add_argument("--work", type=Path, default=None, help="corpus and crash folder")
     ap.add_argument("targets", nargs="*", default=list(FUZZ_TARGETS))
     a = ap.parse_args(argv)
     work = a.work or Path(tempfile.mkdtemp(prefix="ada-fuzz-"))
     work.mkdir(parents=True, exist_ok=True)
-    failed = 0
-    for t in a.targets:
-        try:
-            r = run_fuzzer(t, work, runs=a.runs, jobs=a.jobs)
-        except FirmwareBuildError as e:
-            print(f"ada-ground: {e}")
-            return 2
-        print(f"{t}: {r.runs} inputs in {r.seconds:.0f} s, "
+    try:
+        for t in a.targets:
+            build_fuzzer(t)  # built one after the other, before the runs
+        with ThreadPoolExecutor(max_workers=max(1, a.jobs)) as pool:
+            runs = list(pool.map(lambda t: run_fuzzer(t, work, runs=a.runs), a.targets))
+    except FirmwareBuildError as e:
+        print(f"ada-ground: {e}")
+        return 2
+    for r in runs:
+        print(f"{r.target}: {r.runs} inputs in {r.seconds:.0f} s, "
               f"{'CRASH ' + str(r.artifact) if r.crashed else 'no finding'}")
         if r.crashed:
-            failed += 1
             print(r.tail)
     print(f"corpus and artifacts: {work}")
-    return 1 if failed else 0
+    return 1 if any(r.crashed for r in runs) else 0
 
 
 if __name__ == "__main__":
