@@ -78,10 +78,12 @@ def test_the_arm_build_sends_the_host_builds_bytes_within_the_teensy_budget(trac
     assert max(counts.per_period) < 0.5 * TEENSY_CYCLES_PER_PERIOD
 
 
-@pytest.mark.xfail(strict=True, raises=ReplayError, reason="finding for the core: under Teensyduino's "
-                   "-fsingle-precision-constant its double literals (desired(), step_budget(), "
-                   "depth_of(), n_dive_loops(), Logs::end(), param_check()) become float, "
-                   "so the Teensy build computes other values than the SITL")
+@pytest.mark.xfail(
+    strict=True, raises=ReplayError,
+    reason="finding for the core: under Teensyduino's -fsingle-precision-constant its double "
+           "literals (desired(), step_budget(), depth_of(), n_dive_loops(), Logs::end(), "
+           "param_check(), ada_facts.h's ranges) become float, so the Teensy build computes "
+           "other values than the SITL")
 def test_the_arm_build_with_teensyduinos_own_flags_sends_the_same_bytes(tmp_path):
     """As the Teensy is really built (boards.txt: -fsingle-precision-constant), a 3 s
     sine dive: the same bytes as the host build."""

@@ -18,7 +18,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ada_ground.errors import AdaGroundError
-from ada_ground.sitl.errors import BuildError, SitlError  # noqa: F401 (SitlError re-exported)
+from ada_ground.sitl.errors import BuildError
 
 CXX_ENV = "ADA_CXX"  # the compiler to use (default: c++, then g++)
 CACHE_ENV = "ADA_SITL_CACHE"

@@ -1,5 +1,4 @@
-"""The one exception base of ada_ground.sitl, and its build error (importable by every
-module of the package without import cycles)."""
+"""The SITL's exceptions (one base, an AdaGroundError: the CLI prints it as one line)."""
 
 from __future__ import annotations
 

@@ -112,7 +112,7 @@ constexpr float V_STROKE_M3 = {_f(hw.V_STROKE_M3)};
 constexpr int32_t HOME_COUNT = {hw.HOME_COUNT};
 constexpr int32_t SURFACE_COUNT = {hw.SURFACE_COUNT};
 constexpr int32_t MAX_COUNT = {hw.MAX_COUNT};
-constexpr int LOG_CAPACITY_LOOPS = {hw.LOG_CAPACITY_LOOPS};
+constexpr int LOG_CAPACITY_LOOPS = {ramlog.FIRMWARE_RECORDS};  // the RAM log: 64 s at 40 Hz
 constexpr int WAIT_AFTER_HOMING_LOOPS = {WAIT_AFTER_HOMING_LOOPS};
 // the published sketch's fuzzy centres (ada_ground.control.fuzzy)
 constexpr int N_2017 = {N_2017};
