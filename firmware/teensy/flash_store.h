@@ -1,6 +1,6 @@
 // A small record store in two sectors of NOR flash: the Teensy 3.1 keeps its parameters
 // and signing state here, because its 2 KB EEPROM is the dive log's (docs/firmware.md,
-// "Building and flashing the Teensy").
+// "The board: building and flashing").
 //
 // Rules (NOR flash: erase sets a sector to 0xFF, programming a 32-bit word only clears bits):
 //   * A record is: word 0 = MAGIC << 16 | payload length; word 1 = sequence number;

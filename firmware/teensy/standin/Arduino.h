@@ -3,7 +3,7 @@
 // signatures, so the HAL compiles and its size can be measured on a machine without
 // Teensyduino. Nothing here is implemented; an ARM link against it leaves these symbols
 // unresolved (ada_ground/sitl/armbuild.py links with --unresolved-symbols=ignore-all and
-// adds an estimate for the real libraries, see docs/firmware.md "Cost of the loop").
+// adds an estimate for the real libraries, see docs/firmware.md "Size on the Teensy 3.1").
 // Building with the Arduino IDE or arduino-cli uses Teensyduino's real headers instead:
 // this folder is never on their include path.
 #pragma once
