@@ -13,6 +13,7 @@ import hashlib
 import os
 import shutil
 import subprocess
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -121,38 +122,52 @@ def cache_dir() -> Path:
     return Path.home() / ".cache" / "ada-ground" / "firmware"
 
 
-def build_elf(build: ArmBuild, out_root: Path | None = None) -> Path:
-    """Compile and link ``build``; return the ELF path (cached by :meth:`ArmBuild.key`)."""
-    cxx = require_tool(ARM_CC, ARM_APT_PACKAGES)
-    out_dir = (out_root or cache_dir()) / f"{build.name}-{build.key()}"
-    elf = out_dir / f"{build.name}.elf"
-    if elf.is_file():
-        return elf
+def compile_into(out_dir: Path, filename: str, what: str,
+                 command: Callable[[Path], list[str]]) -> Path:
+    """``out_dir/filename``, built by ``command(tmp)`` (a compiler call writing into the
+    folder ``tmp``) unless it is there: built under a temporary name and renamed into
+    place, so two processes never see half a build; FirmwareBuildError names ``what`` and
+    the first error line (the whole log is kept)."""
+    out = out_dir / filename
+    if out.is_file():
+        return out
     tmp = out_dir.with_name(out_dir.name + f".tmp-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    cmd = [
-        cxx, *build.cpu_flags, *CXX_FLAGS,
-        *(f"-I{d}" for d in build.include_dirs),
-        *(f"-D{d}" for d in build.defines),
-        *map(str, build.sources),
-        "-o", str(tmp / elf.name),
-        f"-Wl,-Map={tmp / (build.name + '.map')}",
-        *LINK_FLAGS, *build.extra_link_flags,
-    ]
-    if build.linker_script is not None:
-        cmd.append(f"-T{build.linker_script}")
+    cmd = command(tmp)
     proc = subprocess.run(cmd, capture_output=True, text=True)
     (tmp / "build.log").write_text(" ".join(cmd) + "\n" + proc.stdout + proc.stderr)
     if proc.returncode != 0:
         first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr[-300:])
-        raise FirmwareBuildError(f"firmware build {build.name}: {first.strip()} "
-                                 f"(full log: {tmp / 'build.log'})")
+        raise FirmwareBuildError(f"{what}: {first.strip()} (full log: {tmp / 'build.log'})")
     if out_dir.exists():  # built meanwhile by another process
         shutil.rmtree(tmp, ignore_errors=True)
     else:
         tmp.rename(out_dir)
-    return elf
+    return out
+
+
+def build_elf(build: ArmBuild, out_root: Path | None = None) -> Path:
+    """Compile and link ``build``; return the ELF path (cached by :meth:`ArmBuild.key`)."""
+    cxx = require_tool(ARM_CC, ARM_APT_PACKAGES)
+    elf = f"{build.name}.elf"
+
+    def command(tmp: Path) -> list[str]:
+        cmd = [
+            cxx, *build.cpu_flags, *CXX_FLAGS,
+            *(f"-I{d}" for d in build.include_dirs),
+            *(f"-D{d}" for d in build.defines),
+            *map(str, build.sources),
+            "-o", str(tmp / elf),
+            f"-Wl,-Map={tmp / (build.name + '.map')}",
+            *LINK_FLAGS, *build.extra_link_flags,
+        ]
+        if build.linker_script is not None:
+            cmd.append(f"-T{build.linker_script}")
+        return cmd
+
+    out_dir = (out_root or cache_dir()) / f"{build.name}-{build.key()}"
+    return compile_into(out_dir, elf, f"firmware build {build.name}", command)
 
 
 def memory_use(elf: Path) -> MemoryUse:

@@ -5,13 +5,11 @@
 from __future__ import annotations
 
 import hashlib
-import os
-import shutil
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from ada_ground.sitl.armbuild import FirmwareBuildError, cache_dir, fw, require_tool
+from ada_ground.sitl.armbuild import FirmwareBuildError, cache_dir, compile_into, fw, require_tool
 
 CLANG = "clang++"
 CLANG_APT_PACKAGES = ("clang", "libclang-rt-14-dev")
@@ -45,25 +43,9 @@ def build_host(
     for f in files:
         h.update(str(f).encode() + b"\0" + f.read_bytes())
     out_dir = cache_dir() / f"host-{name}-{h.hexdigest()[:20]}"
-    exe = out_dir / name
-    if exe.is_file():
-        return exe
-    tmp = out_dir.with_name(out_dir.name + f".tmp-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    cmd = [cxx, *flags, *(f"-I{d}" for d in include_dirs), *map(str, sources),
-           "-o", str(tmp / name), *link_flags]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    (tmp / "build.log").write_text(" ".join(cmd) + "\n" + proc.stdout + proc.stderr)
-    if proc.returncode != 0:
-        first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr[-300:])
-        raise FirmwareBuildError(f"host build {name}: {first.strip()} "
-                                 f"(full log: {tmp / 'build.log'})")
-    if out_dir.exists():
-        shutil.rmtree(tmp, ignore_errors=True)
-    else:
-        tmp.rename(out_dir)
-    return exe
+    return compile_into(out_dir, name, f"host build {name}", lambda tmp: [
+        cxx, *flags, *(f"-I{d}" for d in include_dirs), *map(str, sources),
+        "-o", str(tmp / name), *link_flags])
 
 
 # --- the firmware's libFuzzer targets -----------------------------------------------------

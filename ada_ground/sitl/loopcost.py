@@ -16,7 +16,6 @@ firmware sent the recorded bytes and ended in the recorded state.
 from __future__ import annotations
 
 import hashlib
-import os
 import re
 import shutil
 import subprocess
@@ -66,22 +65,15 @@ def host_player() -> Path:
     h = hashlib.sha256(str(lib).encode())
     for f in (*src, tools / "replay.h", ab.fw("sitl") / "sitl.h"):
         h.update(f.read_bytes())
-    out = ab.cache_dir() / f"replay-host-{h.hexdigest()[:20]}" / "replay_host"
-    if out.is_file():
-        return out
     cxx = shutil.which("g++") or shutil.which("c++")
     if cxx is None:
         raise ReplayError("no host C++ compiler (g++) for the loop-cost player")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f"replay_host.tmp-{os.getpid()}")
     flags = [f for f in FLAGS if f not in ("-shared", "-fPIC")]
-    cmd = [cxx, *flags, f"-I{ab.fw('sitl')}", f"-I{tools}", *map(str, src),
-           str(lib), f"-Wl,-rpath,{lib.parent}", *LIBS, "-o", str(tmp)]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise ReplayError(f"building the host loop-cost player failed: {done.stderr[-500:]}")
-    os.replace(tmp, out)
-    return out
+    return ab.compile_into(
+        ab.cache_dir() / f"replay-host-{h.hexdigest()[:20]}", "replay_host",
+        "the host loop-cost player", lambda tmp: [
+            cxx, *flags, f"-I{ab.fw('sitl')}", f"-I{tools}", *map(str, src), str(lib),
+            f"-Wl,-rpath,{lib.parent}", *LIBS, "-o", str(tmp / "replay_host")])
 
 
 def count_host(trace: Trace, work: Path) -> Counts:
