@@ -37,7 +37,8 @@ validation: $(STAMP)
 	$(BIN)/ada-ground sim validate --out docs/validation.md
 
 # The long fuzz run: 10^5 inputs per decoder (about 22 minutes on 2 cores), then 10^6 inputs
-# per firmware libFuzzer target under ASan + UBSan, both at once (about 40 minutes);
+# per firmware libFuzzer target under ASan + UBSan, both at once (about 40 minutes on 2
+# quiet cores, an hour on loaded ones);
 # exit 1 on a new finding (docs/reliability.md has the figures).
 fuzz: $(STAMP)
 	$(BIN)/python bench/fuzz.py --inputs 100000 --jobs 2
