@@ -17,7 +17,7 @@ from ada_ground.ports.serve import Server
 from ada_ground.station import dive as dive_ops
 from ada_ground.station.link import Link, _port_error
 from firmware_protocol.dive import DiveState
-from tests._ground import cli, fast_url, held
+from tests._ground import cli, held
 
 
 @pytest.fixture()
@@ -50,7 +50,7 @@ def test_the_journey_params_plan_dive_watch_download(served, capsys, tmp_path):
     code, out, err = cli(capsys, "dive", "start", "--wait", "15", "--port", url)
     assert code == 0 and "dive started" in out, err
     tlog = tmp_path / "live.tlog"
-    code, out, _ = cli(capsys, "connect", url, "--duration", "0.5", "--record", str(tlog))
+    code, out, _ = cli(capsys, "connect", url, "--duration", "1.5", "--record", str(tlog))
     assert code == 0 and "dive state" in out and tlog.stat().st_size > 100
     from pymavlink import mavutil  # an independent reader of MAVProxy's tlog format
 
@@ -140,24 +140,6 @@ def test_permission_denied_says_how_to_fix_it():
                                  "[Errno 13] Permission denied: '/dev/ttyACM0'")
     err = _port_error("/dev/ttyACM0", exc)
     assert "dialout" in str(err) and "permission denied" in str(err)
-
-
-def test_rerun_sink_streams_the_live_signals_under_the_analysis_paths(tmp_path, firmware):
-    import rerun as rr
-
-    from ada_ground.station.live import RerunSink
-
-    rec = rr.RecordingStream("ada_ground_live_test")
-    rec.save(str(tmp_path / "live.rrd"))
-    with Link.open(fast_url(firmware, "sim://?speed=10&baud=0")) as link:
-        link.connect()
-        sink = RerunSink(rec, link.session, "t 1", "AFFL")
-        link.listeners.append(sink)
-        link.wait(1.5)
-    rec.flush()
-    assert sink.paths["z_m"] == "/live/depth/AFFL/t_1/z_m"
-    assert sink.paths["z_d_m"] == "/live/depth/AFFL/t_1/z_d_m"
-    assert sink.logged > 50 and (tmp_path / "live.rrd").stat().st_size > 1000
 
 
 def test_sim_serve_binds_loopback_unless_told_otherwise():

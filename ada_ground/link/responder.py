@@ -8,10 +8,9 @@ with ``receive_data``, ``data_to_send``, ``step`` and ``tick``.
 Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
 - ``receive_data(bytes)`` parses and answers at once (answers are queued).
 - ``step()`` runs one 40 Hz loop of the agent. ``tick(now_s)`` queues the 1 Hz
-  HEARTBEAT and the telemetry sets (TELEMETRY_RATE_HZ, the latest loop's values) on
-  the link's clock: wall time behind a port, simulated time in SessionPair. A
-  sped-up simulated agent therefore does not flood the wire. A change of dive state
-  sends a HEARTBEAT at once.
+  HEARTBEAT and the telemetry sets (TELEMETRY_RATE_HZ, the latest loop's values) on the
+  link's clock (wall time behind a port, simulated time in SessionPair), so a sped-up
+  agent does not flood the wire. A change of dive state sends a HEARTBEAT at once.
 - ``data_to_send(max_bytes)`` frames what is queued in priority order: replies
   (heartbeats, acks, PARAM_VALUE, LOG_ENTRY), then LOG_DATA of the transfer in
   progress, then telemetry. Telemetry is not queued up: while one set is still
@@ -20,8 +19,8 @@ Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
 - What each dive state allows is :mod:`firmware_protocol.dive`'s table: a refused
   parameter write echoes the current value, a refused log request sends nothing, a
   refused command is TEMPORARILY_REJECTED, each with a STATUSTEXT saying why.
-- Parameters live in the agent's flash (:class:`ada_ground.link.flash.AgentStore`) and
-  are put back into the agent after a reboot and when the responder starts.
+- Parameters live in the agent's flash (:class:`ada_ground.link.flash.AgentStore`),
+  put back after a reboot and at start. FTP requests get a NAK (no FTP server).
 - Signing (SPEC.md "Signing"): ``SETUP_SIGNING`` installs a key (unsigned only while
   none is set; then it must be signed with the current key; an all-zero key disables).
   Once keyed, pymavlink drops unsigned frames except ALLOWED_UNSIGNED and wrongly
@@ -32,17 +31,18 @@ Rules (SPEC.md "MAVLink profile" .. "Logs over MAVLink"):
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Protocol
+from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from ada_ground.errors import AdaGroundError
+from ada_ground.link.agent import FirmwareAgent
 from ada_ground.link.codec import Codec, LinkStats
 from ada_ground.link.flash import AgentStore, Flash, SigningState
 from ada_ground.link.logserver import LogServer, log_entries, present_logs
 from firmware_protocol import mavlink as profile
 from firmware_protocol import telemetry
-from firmware_protocol.dive import Action, DiveState, allowed, refusal
+from firmware_protocol.dive import Action, allowed, refusal
 from firmware_protocol.errors import ProtocolError
 from firmware_protocol.mavlink import Command
 from firmware_protocol.params import PARAMS
@@ -54,33 +54,10 @@ ALLOWED_UNSIGNED = frozenset({  # SPEC.md "Signing": heartbeats and reads
     mavlink.MAVLINK_MSG_ID_LOG_REQUEST_LIST,
     mavlink.MAVLINK_MSG_ID_LOG_REQUEST_DATA,
     mavlink.MAVLINK_MSG_ID_LOG_REQUEST_END,
+    mavlink.MAVLINK_MSG_ID_FILE_TRANSFER_PROTOCOL,  # answered only with a NAK
 })
 AGENT_LINK_ID = 0
 _TELEMETRY_PERIOD_S = 1.0 / profile.TELEMETRY_RATE_HZ
-
-
-class FirmwareAgent(Protocol):
-    """What the responder needs of the agent behind it (SimAgent has it)."""
-
-    dt_s: float
-    personality: str
-
-    @property
-    def state(self) -> DiveState: ...
-
-    @property
-    def params(self) -> dict[str, float]: ...
-
-    def set_param(self, name: str, value: float) -> float: ...
-    def arm(self) -> None: ...
-    def disarm(self) -> None: ...
-    def start_dive(self) -> None: ...
-    def abort(self) -> None: ...
-    def reboot(self) -> None: ...
-    def logs(self) -> dict[int, bytes]: ...
-    def take_notices(self) -> list[str]: ...  # safety STATUSTEXTs since the last call
-    def erase_logs(self) -> None: ...
-    def step(self) -> telemetry.Telemetry: ...
 
 
 class RefusedError(AdaGroundError):
@@ -215,7 +192,7 @@ class Responder:
     # --- helpers
     def _status(self, text: str, severity: int = mavlink.MAV_SEVERITY_WARNING) -> None:
         self._replies.append(mavlink.MAVLink_statustext_message(
-            severity, text.encode("ascii", "replace")[:50]))
+            severity, text.encode("ascii", "replace")[:profile.STATUSTEXT_LEN]))
 
     def _require(self, action: Action) -> None:
         """RefusedError when the agent's state does not allow ``action``."""
@@ -264,12 +241,10 @@ class Responder:
         if not self._for_us(msg):
             return
         try:
-            if msg.param_index >= 0:
-                name = profile.param_of_index(msg.param_index).name
-            else:
-                name = profile.spec_name(profile.param_name_of(msg.param_id))
+            name = (profile.param_of_index(msg.param_index).name if msg.param_index >= 0
+                    else profile.spec_name(profile.param_name_of(msg.param_id)))
         except ProtocolError as exc:
-            self._status(str(exc))
+            self._status(profile.param_error_text(exc))
             return
         self._replies.append(profile.param_value(name, self.agent.params[name]))
 
@@ -279,15 +254,20 @@ class Responder:
         try:
             name = profile.spec_name(profile.param_name_of(msg.param_id))
         except ProtocolError as exc:
-            self._status(str(exc))
+            self._status(profile.param_error_text(exc))
             return
         try:
             self._require(Action.PARAM_WRITE)
             self.agent.set_param(name, float(msg.param_value))
             self.store.save(dict(self.agent.params))
-        except (ProtocolError, AdaGroundError) as exc:
-            self._status(f"{name}: {exc}")
+        except (ProtocolError, AdaGroundError) as exc:  # a table refusal: the range first
+            self._status(profile.param_error_text(exc, float(msg.param_value), name))
         self._replies.append(profile.param_value(name, self.agent.params[name]))
+
+    def _on_file_transfer_protocol(self, msg: mavlink.MAVLink_message) -> None:
+        """No FTP here: a NAK, so the ground gives up at once (SPEC.md "FTP")."""
+        if self._for_us(msg):
+            self._replies.append(profile.ftp_nak(msg))
 
     # --- commands
     def _on_command_long(self, msg: mavlink.MAVLink_message) -> None:

@@ -4,7 +4,10 @@ Every client sees the agent's whole byte stream; bytes from any client go to the
 (one shared UART, as when two programs share a telemetry radio). The TCP server binds
 127.0.0.1 unless told otherwise. The pty is put in raw mode; when nobody reads it,
 the agent's bytes are dropped rather than blocking the simulation (a UART with no
-listener).
+listener); behind a USB-serial endpoint with flow control (the published sketch at baud
+0) they wait for a slow reader instead, as USB makes the sender wait, and are dropped
+only once nobody has read for ``USB_STALL_S`` (as the Teensy's USB serial gives up on a
+host that does not read).
 """
 
 from __future__ import annotations
@@ -14,12 +17,14 @@ import os
 import selectors
 import socket
 import threading
+import time
 import tty
 
 from ada_ground.ports.runner import AgentRunner
 
 CHUNK = 4096
 PTY_BACKLOG = 64 * 1024  # agent bytes kept for a pty reader before they are dropped
+USB_STALL_S = 0.5  # flow control: a full backlog this long means nobody reads the pty
 
 
 class Server:
@@ -34,6 +39,7 @@ class Server:
         self._pty_master: int | None = None
         self._pty_slave: int | None = None
         self._pty_out = bytearray()
+        self._full_since: float | None = None  # when a flow-controlled backlog filled up
         self.tcp_address: tuple[str, int] | None = None
         self.pty_path: str | None = None
         self._stop = threading.Event()
@@ -90,7 +96,7 @@ class Server:
             while not self._stop.is_set():
                 for key, _ in self._sel.select(timeout=0.005):
                     self._readable(key)
-                data = self.runner.read(CHUNK, 0)
+                data = self.runner.read(CHUNK, 0) if self._room() else b""
                 if data:
                     self._broadcast(data)
                 else:
@@ -147,9 +153,24 @@ class Server:
                 self._drop(conn)
         if self._pty_master is not None:
             self._pty_out += data
-            if len(self._pty_out) > PTY_BACKLOG:  # nobody reads the pty
-                self._pty_out.clear()
+            if len(self._pty_out) > PTY_BACKLOG and not self.runner.flow_control:
+                self._pty_out.clear()  # nobody reads the pty
         self._flush_pty()
+
+    def _room(self) -> bool:
+        """False while a flow-controlled pty reader is a backlog behind (for at most
+        USB_STALL_S: then nobody reads, and the backlog is dropped)."""
+        if not (self.runner.flow_control and len(self._pty_out) >= PTY_BACKLOG):
+            self._full_since = None
+            return True
+        now = time.monotonic()
+        if self._full_since is None:
+            self._full_since = now
+        elif now - self._full_since > USB_STALL_S:
+            self._pty_out.clear()
+            self._full_since = None
+            return True
+        return False
 
     def _flush_pty(self) -> None:
         if self._pty_master is None or not self._pty_out:
@@ -165,10 +186,18 @@ class Server:
 
 
 def parse_tcp(text: str) -> tuple[str, int]:
-    """``HOST:PORT`` or ``PORT`` (host 127.0.0.1) -> address; ValueError if malformed."""
+    """``HOST:PORT`` or ``PORT`` (host 127.0.0.1) -> address, also in MAVProxy's forms
+    ``tcp:HOST:PORT`` and ``tcpin:HOST:PORT``; ValueError naming what is wrong."""
+    for prefix in ("tcpin:", "tcp:"):
+        if text.startswith(prefix):
+            text = text[len(prefix):]
+            break
     host, sep, port = text.rpartition(":")
     if not sep:
         host, port = "127.0.0.1", text
+    if not port.strip().isdigit():
+        raise ValueError(f"{port!r} is not a port number (HOST:PORT or PORT, e.g. "
+                         "127.0.0.1:5760)")
     n = int(port)
     if not 0 <= n <= 65535:
         raise ValueError(f"not a TCP port: {port!r}")

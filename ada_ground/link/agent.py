@@ -1,0 +1,36 @@
+"""What the agent-side responder needs of the agent behind it.
+
+The simulated :class:`ada_ground.sim.agent.SimAgent` has these calls; so would any other
+implementation of ADA's 40 Hz loop and dive state machine run in Python.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from firmware_protocol import telemetry
+from firmware_protocol.dive import DiveState
+
+
+class FirmwareAgent(Protocol):
+    """What the responder needs of the agent behind it (SimAgent has it)."""
+
+    dt_s: float
+    personality: str
+
+    @property
+    def state(self) -> DiveState: ...
+
+    @property
+    def params(self) -> dict[str, float]: ...
+
+    def set_param(self, name: str, value: float) -> float: ...
+    def arm(self) -> None: ...
+    def disarm(self) -> None: ...
+    def start_dive(self) -> None: ...
+    def abort(self) -> None: ...
+    def reboot(self) -> None: ...
+    def logs(self) -> dict[int, bytes]: ...
+    def take_notices(self) -> list[str]: ...  # safety STATUSTEXTs since the last call
+    def erase_logs(self) -> None: ...
+    def step(self) -> telemetry.Telemetry: ...
