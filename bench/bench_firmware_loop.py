@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ada_ground.sim.ms5803 import conversion_time_s
+from ada_ground.sitl.errors import SitlError
 from ada_ground.sitl.loopcost import Counts, count_arm, count_host
 from ada_ground.sitl.looptrace import Trace, record, scenario
 from firmware_protocol.dive import DiveState
@@ -117,12 +118,16 @@ def main() -> int:
     print(f"budget: {PERIOD_S * 1e3:.0f} ms x {CPU_HZ / 1e6:.0f} MHz = "
           f"{BUDGET_CYCLES / 1e6:.1f} M cycles per period")
     worst_i = worst_t = 0.0
-    for sc in SCENARIOS:
-        t = record(sc)
-        ratio_i, ratio_t = report(t, count_host(t, work), count_arm(t, work))
-        worst_i, worst_t = max(worst_i, ratio_i), max(worst_t, ratio_t)
-    if args.live:
-        worst_i = max(worst_i, live(work))
+    try:
+        for sc in SCENARIOS:
+            t = record(sc)
+            ratio_i, ratio_t = report(t, count_host(t, work), count_arm(t, work))
+            worst_i, worst_t = max(worst_i, ratio_i), max(worst_t, ratio_t)
+        if args.live:
+            worst_i = max(worst_i, live(work))
+    except SitlError as exc:  # a missing valgrind, compiler or QEMU: one line
+        print(f"bench_firmware_loop: {exc}")
+        return 2
     print(f"\nworst period: ARM instructions / budget = {worst_i:.3f} (target <= "
           f"{TARGET_INSNS}); Teensy timeline / 25 ms = {worst_t:.3f} (target < "
           f"{TARGET_TIMELINE})")
