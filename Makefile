@@ -51,9 +51,13 @@ sitl: $(STAMP)
 validation: $(STAMP)
 	$(BIN)/ada-ground sim validate --out docs/validation.md --analysis-doc docs/analysis.md
 
-# The long fuzz run (about 20 minutes on 2 cores): 10^5 inputs per decoder, exit 1 on a new finding.
+# The long fuzz run: 10^5 inputs per decoder (about 22 minutes on 2 cores), then 10^6 inputs
+# per firmware libFuzzer target under ASan + UBSan, both at once (about 40 minutes on 2
+# quiet cores, an hour on loaded ones);
+# exit 1 on a new finding (docs/reliability.md has the figures).
 fuzz: $(STAMP)
 	$(BIN)/python bench/fuzz.py --inputs 100000 --jobs 2
+	$(BIN)/python -m ada_ground.sitl.fuzzbuild --runs 1000000 --jobs 2
 
 fuzz-atheris: $(STAMP)
 	$(BIN)/python -m pip install --quiet -e '.[fuzz]'
