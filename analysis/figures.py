@@ -220,9 +220,10 @@ def energy_figure(report: Report) -> bytes:
                                                     if math.isfinite(paper) else ""),
                         (float(np.mean(idx)), 1.0), xycoords=("data", "axes fraction"),
                         xytext=(0, -12), textcoords="offset points", ha="center", fontsize=8)
-    ax.set_yscale("log")
-    ax.set_ylim(*pd_.log_range(np.concatenate([[r.energy.e_motor_rad2_s for r in rs]
-                                               for _, _, rs in cats]), max_decades=12.0))
+    energies = np.concatenate([[r.energy.e_motor_rad2_s for r in rs] for _, _, rs in cats])
+    if np.any(energies > 0):  # a log axis only has room for energies above zero
+        ax.set_yscale("log")
+        ax.set_ylim(*pd_.log_range(energies, max_decades=12.0))
     ax.set_xticks(range(len(cats)), [f"{e}\n{c}" for e, c, _ in cats], fontsize=8)
     ax.set_ylabel("E = ∫γ̇² dt [rad²/s] (motor angle)")
     ax.grid(alpha=0.3, axis="y", which="both")
