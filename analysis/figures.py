@@ -21,6 +21,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from analysis import plotdata as pd_  # noqa: E402
 from analysis.fleet import FleetDive  # noqa: E402
 from analysis.pipeline import Report, TrialResult  # noqa: E402
+from analysis.tables import fixed  # noqa: E402
 
 DPI = 110
 experiments = pd_.experiments
@@ -74,7 +75,7 @@ def depth_figure(report: Report, experiment: str) -> bytes:
         _curves(zx, ctrl, rs, ctrls, lambda r: (r.error.t_s[r.error.t_s >= t0],
                                                 1000 * r.error.e_m[r.error.t_s >= t0]))
         mean_mm = 1000 * float(np.mean([r.metrics.steady_state_error_m for r in rs]))
-        zx.set_title(f"steady state, last {t1 - t0:.0f} s: mean z̃ = {mean_mm:.2f} mm",
+        zx.set_title(f"steady state, last {t1 - t0:.0f} s: mean z̃ = {fixed(mean_mm, 2)} mm",
                      fontsize=9)
         zx.set_xlabel("dive time t [s]")
         for a in (ax, zx):

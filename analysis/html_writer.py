@@ -43,12 +43,38 @@ def table_html(t: Table) -> str:
 
 
 def _zero_dhat_notes(report: Report) -> list[str]:
-    out = []
+    """One line per distinct reason, naming every experiment it applies to."""
+    by_text: dict[str, list[str]] = {}
     for exp in pd_.experiments(report):
         for ctrl, rs in pd_.groups(report, exp).items():
             if all(pd_.spectrum_curve(r) is None for r in rs):
-                out.append(f"{exp}: " + pd_.zero_dhat_text(ctrl, rs).replace("**", ""))
-    return out
+                by_text.setdefault(pd_.zero_dhat_text(ctrl, rs).replace("**", ""),
+                                   []).append(exp)
+    return [f"{', '.join(exps)}: {text}" for text, exps in by_text.items()]
+
+
+INPUTS_LISTED = 3  # more inputs than this in one folder are listed as a range
+
+
+def _input_lines(report: Report) -> list[str]:
+    """The inputs as HTML list items, those of one folder, kind and personality as one
+    line with their count and first and last names when there are more than a few."""
+    groups: dict[tuple[str, str, str], list[str]] = {}
+    for r in report.results:
+        t = r.trial
+        parent, _, name = t.source.rstrip("/").rpartition("/")
+        groups.setdefault((parent, t.kind, t.personality), []).append(name)
+    lines = []
+    for (parent, kind, pers), names in groups.items():
+        where = f"{parent}/" if parent else ""
+        what = f"({html.escape(kind)}, {html.escape(pers)})"
+        if len(names) <= INPUTS_LISTED:
+            lines += [f"<code>{html.escape(where + n)}</code> {what}" for n in names]
+        else:
+            lines.append(f"<code>{html.escape(where)}</code>: {len(names)} inputs {what}, "
+                         f"<code>{html.escape(names[0])}</code> … "
+                         f"<code>{html.escape(names[-1])}</code>")
+    return lines
 
 
 def render(report: Report) -> str:
@@ -69,8 +95,7 @@ def render(report: Report) -> str:
            + '</ol></li><li><a href="#inputs">Inputs</a></li></ol></nav>')
     notes = sorted({n for r in report.results for n in r.trial.notes})
     lines = [pd_.paper_personality_note(report)] + _zero_dhat_notes(report)
-    sources = "".join(f"<li><code>{html.escape(r.trial.source)}</code> ({r.trial.kind}, "
-                      f"{html.escape(r.trial.personality)})</li>" for r in report.results)
+    sources = "".join(f"<li>{line}</li>" for line in _input_lines(report))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>ADA dive analysis</title>
 <style>{STYLE}</style></head><body>

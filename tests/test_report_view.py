@@ -93,3 +93,16 @@ def test_terminal_summary_fits_80_columns_without_cutting_names(report):
     for name in ("a-rather-long-label-name", "isobar-test", "AFFL"):
         assert any(name in ln for ln in text.splitlines()), name
     assert "hold: energy Ē AFFL/FL = " in text and "(paper 0.98)" in text
+
+
+def test_inputs_of_one_folder_are_one_line_with_their_count_and_range():
+    many = [dataclasses.replace(dive("FL", seed=i, name=f"t{i}"), source=f"/data/c/trial-{i:03d}")
+            for i in range(5)]
+    few = [dataclasses.replace(dive("AFFL", seed=7, name="x"), source="/data/one/dive")]
+    page = render(analyse(many + few))
+    inputs = page.split('id="inputs"', 1)[1]
+    items = re.findall(r"<li>(.*?)</li>", inputs)
+    assert len(items) == 2
+    assert "5 inputs" in items[0] and "trial-000" in items[0] and "trial-004" in items[0]
+    assert "trial-002" not in items[0]
+    assert "/data/one/dive" in items[1]
