@@ -117,6 +117,12 @@ def test_sparkline_and_strip_show_what_the_history_holds():
     assert lines[0].startswith(" 0.00 m") and lines[4].startswith(" 0.30 m")
     assert lines[0][8] == "█" and lines[4].rstrip().endswith("█")  # surface top, deeper down
     assert "─" in lines[3]  # 0.25 m is on the fourth row of 0 .. 0.3
+    rest = History(window_s=10.0)  # at the surface: sub-millimetre noise is no dive
+    for i in range(101):
+        rest.add({"t_s": i / 10, "z_m": 2e-4 * (-1) ** i, "z_d_m": 0.0})
+    still = depth_strip(rest, width=20, rows=7).plain.splitlines()
+    assert [ln[:7] for ln in still[:7]] == [f"{0.01 * r:5.2f} m" for r in range(7)]
+    assert "█" not in "".join(still[1:7])  # all of it on the top row
     h.add({"t_s": 0.5, "z_m": 0.0})  # the agent rebooted: the history starts again
     assert h.series("z_m") == [0.0]
 

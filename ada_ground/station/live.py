@@ -55,7 +55,7 @@ SERIES = {  # snapshot key -> (series name with unit, colour)
 ROWS: tuple[tuple[str, str, str, str], ...] = (  # label, key, unit, format
     ("depth z", "z_m", "m", ".4f"), ("setpoint z_d", "z_d_m", "m", ".4f"),
     ("error z - z_d", "error_m", "m", "+.4f"), ("velocity zdot", "zdot_m_s", "m/s", "+.4f"),
-    ("sigma", "sigma_m_s2", "m/s^2", "+.4f"), ("d_hat", "d_hat_n_s", "N/s", "+.5f"),
+    ("sigma", "sigma_m_s2", "m/s^2", "+.4f"), ("d_hat", "d_hat_n_s", "N/s", "+.2e"),
     ("membrane cmd alpha", "alpha_cmd_deg", "deg", "+.2f"),
     ("membrane actual gamma", "gamma_deg", "deg", "+.2f"),
     ("pressure", "pressure_pa", "Pa", ".0f"), ("temperature", "temperature_c", "degC", ".2f"),
@@ -151,6 +151,9 @@ def sparkline(values: list[float | None], width: int = 24) -> str:
     return "".join(BLOCKS[min(7, int((x - lo) / (hi - lo) * 7.999))] for x in v)
 
 
+STRIP_MIN_SPAN_M = 0.06  # the strip spans at least this: at rest, sensor noise stays flat
+
+
 def depth_strip(history: History, width: int = 48, rows: int = 7) -> Text:
     """Depth (█) and setpoint (─) over the window, the surface at the top, deeper down."""
     z = history.binned("z_m", width)
@@ -159,8 +162,8 @@ def depth_strip(history: History, width: int = 48, rows: int = 7) -> Text:
     out = Text()
     if not seen:
         return out.append("(no depth yet)", style="dim")
-    lo, hi = min(0.0, min(seen)), max(seen)
-    hi = hi if hi - lo > 1e-6 else lo + 0.01
+    lo = min(0.0, min(seen))
+    hi = max(max(seen), lo + STRIP_MIN_SPAN_M)
 
     def row_of(x: float) -> int:
         return min(rows - 1, max(0, int(round((x - lo) / (hi - lo) * (rows - 1)))))
