@@ -1,4 +1,4 @@
-"""What a dive reveals about its plant: ``analyse identify`` (issue 12), each figure with an
+"""What a dive reveals about its plant: ``analyse identify``, each figure with an
 uncertainty (one standard deviation).
 
 **Trim, drag, added mass** — equation error of the plant's vertical law (Morison form,

@@ -61,3 +61,27 @@ def test_the_sketch_folder_holds_everything_teensyduino_needs(tmp_path):
     for src in (sketch / n for n in ours):
         for inc in re.findall(r'#include "([^"]+)"', src.read_text()):
             assert (sketch / inc).is_file(), f"{src.name}: {inc}"
+
+
+def test_the_core_compiles_to_the_same_code_with_teensyduinos_single_precision_constants(
+        tmp_path):
+    """Teensyduino builds with -fsingle-precision-constant: every floating literal without
+    a suffix is a float. The core (and the generated facts header) are written so the
+    flag changes nothing: each core file compiles to the same assembly with and without
+    it (host compiler, the SITL's flags), so the board computes what the SITL proves."""
+    from ada_ground.sitl.build import FLAGS, _compiler
+
+    cxx = _compiler()
+    gen = generated_dir()
+    flags = [f for f in FLAGS if f not in ("-shared", "-fPIC")]
+    inc = ["-I", str(gen), "-I", str(gen / "mavlink"), "-I", str(fw("core")), "-I", str(fw("hal"))]
+    files = sorted(fw("core").glob("*.cpp"))
+    assert len(files) >= 8
+    for src in files:
+        asm = []
+        for extra in ([], ["-fsingle-precision-constant"]):
+            out = tmp_path / f"{src.stem}{len(extra)}.s"
+            subprocess.run([cxx, *flags, "-w", *extra, *inc, "-S", str(src), "-o", str(out)],
+                           check=True, capture_output=True)
+            asm.append(out.read_text())
+        assert asm[0] == asm[1], f"{src.name} computes otherwise under -fsingle-precision-constant"

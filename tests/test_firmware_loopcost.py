@@ -12,7 +12,7 @@ import subprocess
 import pytest
 
 from ada_ground.sitl.armbuild import CPU_FLAGS
-from ada_ground.sitl.loopcost import ReplayError, count_arm, host_player
+from ada_ground.sitl.loopcost import count_arm, host_player
 from ada_ground.sitl.looptrace import WIRE_BYTES_PER_LOOP, Trace, record, scenario
 from firmware_protocol.dive import DiveState
 from tests._arm import require_tools
@@ -78,15 +78,11 @@ def test_the_arm_build_sends_the_host_builds_bytes_within_the_teensy_budget(trac
     assert max(counts.per_period) < 0.5 * TEENSY_CYCLES_PER_PERIOD
 
 
-@pytest.mark.xfail(
-    strict=True, raises=ReplayError,
-    reason="finding for the core: under Teensyduino's -fsingle-precision-constant its double "
-           "literals (desired(), step_budget(), depth_of(), n_dive_loops(), Logs::end(), "
-           "param_check(), ada_facts.h's ranges) become float, so the Teensy build computes "
-           "other values than the SITL")
 def test_the_arm_build_with_teensyduinos_own_flags_sends_the_same_bytes(tmp_path):
     """As the Teensy is really built (boards.txt: -fsingle-precision-constant), a 3 s
-    sine dive: the same bytes as the host build."""
+    sine dive: the same bytes as the host build. (It did not, until the core's and the
+    facts header's constants were written so that the flag changes nothing: M_PI, the
+    parameter ranges, the SITL's hex doubles had become floats.)"""
     require_tools("arm-none-eabi-gcc", "qemu-system-arm")
     sine = record(scenario("sine dive", {"DIVE_DURATION": 3.0, "PROF_KIND": 1}))
     count_arm(sine, tmp_path, cpu_flags=CPU_FLAGS)

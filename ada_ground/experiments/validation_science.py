@@ -1,5 +1,6 @@
 """docs/validation.md, sections 4–7: the published start, the closed loop analytically, the
-maps and the verdicts on the hypotheses of issue 12, each number formatted from a result."""
+maps and the verdicts on three hypotheses about the paper's results, each number formatted
+from a result."""
 
 from __future__ import annotations
 
@@ -247,7 +248,7 @@ defined in maps.py: **M** = the dominant d̂ mode (40 Hz) is significant and in
 
 
 def hypotheses_section(cells: Sequence, cases: Sequence[CaseResult], maps: pd.DataFrame) -> str:
-    """Section 7: the three hypotheses of issue 12, one verdict each."""
+    """Section 7: three hypotheses about the paper's results, one verdict each."""
     pf = next(c for c in cases if (c.personality, c.controller) == ("paper", "fl"))
     sf = next(c for c in cases if (c.personality, c.controller) == ("ada-affl-2017", "fl"))
     d = pf.dominant
@@ -258,7 +259,7 @@ def hypotheses_section(cells: Sequence, cases: Sequence[CaseResult], maps: pd.Da
     noisy = s[s["noise_scale"].between(2, 6)]
     par_loop = noisy["energy_loop_ratio"].between(*PARITY).mean()
     par_2hz = noisy["energy_ratio"].between(*PARITY).mean()
-    return f"""## 7. The hypotheses of issue 12
+    return f"""## 7. Three hypotheses: the 0.3 Hz mode, the rate limit, energy parity
 
 * **"A lightly damped closed-loop pair near 0.3 Hz in FL with the observer; d̂'s dominant
   mode at 0.32–0.39 Hz for φ ≈ 0.1–0.2": verified** for the paper arithmetic: linear pair

@@ -39,8 +39,10 @@ def _f(x: float) -> str:
 
 
 def _d(x: float) -> str:
-    """An exact C double literal of x."""
-    return float(x).hex()
+    """An exact C literal of the double x, for a ``double`` to be initialised from: long
+    double (``L``), because Teensyduino's -fsingle-precision-constant makes every literal
+    without a suffix a float; a double's value is exact in a long double and back."""
+    return float(x).hex() + "L"
 
 
 def facts_header() -> str:

@@ -117,12 +117,9 @@ def _trace_source(trace_file: Path) -> Path:
     return src
 
 
-#: The replay's code generation: Teensyduino's without -fsingle-precision-constant. With
-#: it the core's double literals become float and the ARM build computes other values
-#: than the host build (the sine profile's within seconds: see
-#: tests/test_firmware_loopcost.py), so the replay would leave the recorded path.
-#: Double constants cost more soft-float work, not less.
-REPLAY_CPU_FLAGS = tuple(f for f in ab.CPU_FLAGS if f != "-fsingle-precision-constant")
+#: The replay's code generation: Teensyduino's, -fsingle-precision-constant included (the
+#: core is written so that the flag changes nothing: tests/test_firmware_arm.py).
+REPLAY_CPU_FLAGS = ab.CPU_FLAGS
 
 
 def qemu_replay_build(trace_file: Path,

@@ -28,4 +28,10 @@ constexpr int STORE_SLOT_BYTES = 512;
 constexpr int MAX_SIGNING_STREAMS = 8;
 constexpr int STATUSTEXT_LEN = 50;
 
+// Floating constants that are not exact in a float are written as long double literals
+// (L) and kept in doubles: Teensyduino compiles with -fsingle-precision-constant, which
+// makes every literal without a suffix a float (M_PI among them), so the board would
+// compute other values than the SITL. A double's value is exact in a long double.
+constexpr double PI = 0x1.921fb54442d18p+1L;  // the double nearest pi, M_PI's value
+
 }  // namespace ada

@@ -13,7 +13,7 @@ void CtlState::reset() {
 
 Desired desired(int kind, double t_s, double depth_m, double ampl_m, double period_s) {
   if (kind == 1) {  // sine
-    const double w = 2.0 * M_PI / period_s;
+    const double w = 2.0 * PI / period_s;
     const double s = sin(w * t_s);
     const double c = cos(w * t_s);
     return {depth_m + ampl_m * s, ampl_m * w * c, -ampl_m * w * w * s, -ampl_m * w * w * w * c};

@@ -100,8 +100,8 @@ void Firmware::persist() {
 // --- the loop ------------------------------------------------------------------------------
 float Firmware::depth_of(int32_t p_pa) const {
   if (cfg_.personality == PERS_AFFL_2017) {  // 1 mbar taken as 1 cm, as the sketch
-    const float pm = static_cast<float>(p_pa / 100.0);
-    const float p0 = static_cast<float>(p0_pa_ / 100.0);
+    const float pm = static_cast<float>(static_cast<double>(p_pa) / 100);
+    const float p0 = static_cast<float>(static_cast<double>(p0_pa_) / 100);
     return 10.0f * (pm - p0) / 1000.0f;
   }
   return (static_cast<float>(p_pa) - static_cast<float>(p0_pa_)) / (params_[P_MODEL_RHO] * 9.81f);
@@ -124,7 +124,7 @@ void Firmware::read_sensor() {
   tel_.temp_cdeg = c.temp_cdeg;
   uint8_t f = faults_ & (F_PROM | F_END_SWITCH);
   if (!params_.as_int(P_SAFE_PROM_CRC)) f &= static_cast<uint8_t>(~F_PROM);
-  const double mbar = c.p_pa / 100.0;
+  const double mbar = static_cast<double>(c.p_pa) / 100;
   const bool raw_bad = d1_ == 0 || d2_ == 0 || d1_ >= MS5803_ADC_MAX || d2_ >= MS5803_ADC_MAX;
   if (raw_bad || mbar < params_[P_SAFE_P_MIN] || mbar > params_[P_SAFE_P_MAX]) f |= F_PRESSURE;
   same_counts_ = (k_ > 0 && d1_ == prev_d1_ && d2_ == prev_d2_) ? same_counts_ + 1 : 0;

@@ -340,7 +340,7 @@ void Firmware::telemetry_message(int i, mavlink_message_t &msg) {
   } else if (i == 2) {
     mavlink_scaled_pressure2_t p{};
     p.time_boot_ms = t.t_ms;
-    p.press_abs = static_cast<float>(t.p_pa / 100.0);
+    p.press_abs = static_cast<float>(static_cast<double>(t.p_pa) / 100);
     p.temperature = static_cast<int16_t>(t.temp_cdeg > 32767 ? 32767 : (t.temp_cdeg < -32768 ? -32768 : t.temp_cdeg));
     mavlink_msg_scaled_pressure2_encode_status(AGENT_SYSID, AGENT_COMPID, &tx_status_, &msg, &p);
   } else {

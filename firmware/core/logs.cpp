@@ -133,7 +133,7 @@ void Logs::begin(Personality pers, const Params &p, uint32_t start_ms) {
   h[4] = 2;
   h[5] = 1;
   put_u16(h + 6, V2_HEADER_SIZE);
-  put_u16(h + 8, static_cast<uint16_t>(lround(decimation_ * 25.0)));
+  put_u16(h + 8, static_cast<uint16_t>(decimation_ * 25));
   put_u32(h + 16, start_ms);
   memcpy(h + 20, hash_, 8);
   for (int i = 0; i < V2_FIELDS; ++i) {
@@ -178,8 +178,8 @@ static int32_t truncate_v1(float v) {
   // (int32)(value * 10000) in double, truncated toward zero (eeprom_v1.truncate)
   const double x = static_cast<double>(v) * V1_SCALE;
   if (!(x == x)) return 0;
-  if (x >= 2147483647.0) return INT32_MAX;
-  if (x <= -2147483648.0) return INT32_MIN;
+  if (x >= static_cast<double>(INT32_MAX)) return INT32_MAX;
+  if (x <= static_cast<double>(INT32_MIN)) return INT32_MIN;
   return static_cast<int32_t>(x);
 }
 

@@ -24,7 +24,7 @@ ParamCheck param_check(int index, float value) {
   if (!(p.min <= v && v <= p.max)) return ParamCheck::OUT_OF_RANGE;
   if (index == facts::P_LOG_RATE) {
     const double q = facts::LOOP_RATE_HZ / v;
-    if (fabs(q - nearbyint(q)) > 1e-6) return ParamCheck::LOG_RATE;
+    if (fabs(q - nearbyint(q)) > static_cast<double>(1) / 1000000) return ParamCheck::LOG_RATE;
   }
   return ParamCheck::OK;
 }
