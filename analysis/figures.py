@@ -159,13 +159,14 @@ def spectrum_figure(report: Report, experiment: str) -> bytes | None:
         for m in pd_.spectrum_markers(rs):
             ax.axvline(m.freq_hz, color=PROFILE_C if m.kind == "profile" else WAVES_C, lw=1.4,
                        label=f"{m.label} = {m.freq_hz:.3g} Hz")
-        for p in s.peaks[:4]:
+        f_max_hz = float(pd_.spectrum_curve(rs[0]).freq_hz[-1])
+        for p in pd_.labelled_peaks(s.peaks, f_max_hz):
             ax.annotate(f"{p.freq_hz:.3f} Hz", (p.bin_freq_hz, p.bin_amplitude),
                         xytext=(0, 6), textcoords="offset points", ha="center", fontsize=7)
         ax.set_yscale("log")
         amps = np.concatenate([pd_.spectrum_curve(r).amplitude for r in rs])
         ax.set_ylim(*pd_.log_range(amps))
-        ax.set_xlim(0, float(pd_.spectrum_curve(rs[0]).freq_hz[-1]))
+        ax.set_xlim(0, f_max_hz)
         ax.set_title(f"|d̂| — {experiment}, {ctrl}, {len(rs)} trial(s); d̂ {pd_.dhat_source(rs[0])}"
                      f", Hann, Δf = {s.df_hz:.4g} Hz", fontsize=9)
         ax.set_ylabel("amplitude [N/s]")

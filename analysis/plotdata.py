@@ -213,6 +213,24 @@ class Marker:
     kind: str  # "profile" or "waves"
 
 
+PEAK_LABELS = 4  # the strongest peaks of a trial are labelled, at most this many
+PEAK_LABEL_GAP = 0.045  # labelled peaks this fraction of the axis apart: labels do not overlap
+
+
+def labelled_peaks(peaks: Sequence, f_max_hz: float, n: int = PEAK_LABELS,
+                   gap: float = PEAK_LABEL_GAP) -> list:
+    """The strongest ``peaks`` (strongest first) up to ``f_max_hz``, at most ``n``, none
+    closer than ``gap`` x ``f_max_hz`` to a stronger one already labelled."""
+    out: list = []
+    for p in peaks:
+        if p.bin_freq_hz <= f_max_hz and all(
+                abs(p.bin_freq_hz - q.bin_freq_hz) >= gap * f_max_hz for q in out):
+            out.append(p)
+        if len(out) == n:
+            break
+    return out
+
+
 def spectrum_markers(results: Sequence[TrialResult]) -> list[Marker]:
     """The profile line 1/PROF_PERIOD (sine dives) and the wave line (waves dives)."""
     out: dict[str, Marker] = {}

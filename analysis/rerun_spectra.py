@@ -94,12 +94,12 @@ def _spectrum(experiment: str, ctrl: str, rs: list[TrialResult], ctrls: list[str
                  data + ax.legend(legend))
 
 
-def _peaks(ax: Axes, r: TrialResult, n: int = 4) -> list[Entity]:
+def _peaks(ax: Axes, r: TrialResult) -> list[Entity]:
     """▼ over the strongest peaks of one trial, labelled with their frequency."""
     s = r.spectrum
     if s is None or not s.peaks:
         return []
-    ps = [p for p in s.peaks[:n] if p.bin_freq_hz <= ax.x_lim[1]]
+    ps = pd_.labelled_peaks(s.peaks, ax.x_lim[1])
     if not ps:
         return []
     fx = ax.fx(np.array([p.bin_freq_hz for p in ps]))

@@ -106,3 +106,17 @@ def test_inputs_of_one_folder_are_one_line_with_their_count_and_range():
     assert "5 inputs" in items[0] and "trial-000" in items[0] and "trial-004" in items[0]
     assert "trial-002" not in items[0]
     assert "/data/one/dive" in items[1]
+
+
+def test_labelled_peaks_are_the_strongest_that_do_not_overlap():
+    from analysis.spectrum import Peak
+
+    def pk(f: float, a: float) -> Peak:
+        return Peak(f, a, f, a)
+
+    # strongest first, as the spectrum lists them; 0.383 Hz is 0.02 of a 2 Hz axis from 0.342
+    peaks = [pk(0.096, 5e-5), pk(0.342, 1.2e-5), pk(0.383, 1.1e-5), pk(0.198, 8e-6),
+             pk(1.5, 5e-6), pk(2.5, 4e-6)]
+    got = [p.freq_hz for p in plotdata.labelled_peaks(peaks, 2.0)]
+    assert got == [0.096, 0.342, 0.198, 1.5]  # 0.383 would overlap; 2.5 Hz is off the axis
+    assert [p.freq_hz for p in plotdata.labelled_peaks(peaks, 2.0, n=2)] == [0.096, 0.342]
