@@ -28,6 +28,16 @@ class DiveState(IntEnum):
     SURFACED = 4
 
 
+#: What the agent is doing in each state, for a ground station to show beside its name.
+MEANING = {
+    DiveState.IDLE: "at rest, ready to arm",
+    DiveState.ARMED: "homing the membrane, then waiting for the start",
+    DiveState.DIVING: "depth control running",
+    DiveState.SURFACING: "membrane moving out to the surface count",
+    DiveState.SURFACED: "membrane out: ADA rises or floats; disarm to end",
+}
+
+
 class Action(Enum):
     """What the ground can ask of the agent; the value is how a refusal names it."""
 

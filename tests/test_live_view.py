@@ -24,6 +24,7 @@ from ada_ground.station.live import (
     RerunSink,
     depth_strip,
     live_blueprint,
+    render,
     skip_backlog,
     sparkline,
 )
@@ -186,3 +187,18 @@ def test_a_viewer_that_cannot_open_a_window_is_one_line_and_exit_2():
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr
     assert "rerun_cli" in lines[0] and "could not start" in lines[0]  # found, not on PATH
+
+
+def test_the_view_says_what_the_agent_does_in_its_state():
+    """'surfaced' is the membrane fully out, not ADA at the surface: the view says so."""
+    from rich.console import Console
+
+    from firmware_protocol.dive import MEANING, DiveState
+
+    assert set(MEANING) == set(DiveState)
+    with Link.open("sim://?speed=1&baud=0") as link:
+        link.connect()
+        console = Console(width=120, record=True)
+        console.print(render(link.session, "sim://", time.monotonic()))
+    text = console.export_text()
+    assert "dive state" in text and MEANING[DiveState.IDLE] in text

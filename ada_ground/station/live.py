@@ -38,6 +38,7 @@ from rich.text import Text
 
 from ada_ground.link.events import Event, FrameReceived, HeartbeatReceived, TelemetryReceived
 from ada_ground.link.session import Session
+from firmware_protocol.dive import MEANING
 
 EXPERIMENT = "live"
 TIMELINE = "agent_time"
@@ -214,7 +215,8 @@ def render(session: Session, port: str, started_s: float, history: History | Non
     ident = session.identity
     t.add_row("firmware", ident.version_text if ident else "?", "", "")
     state = session.state.name.lower() if session.state is not None else "?"
-    t.add_row("dive state", state + (" (armed)" if session.armed else ""), "", "")
+    meaning = MEANING.get(session.state, "") if session.state is not None else ""
+    t.add_row("dive state", state + (" (armed)" if session.armed else ""), "", meaning)
     snap = snapshot(session)
     for label, key, unit, fmt in ROWS:
         v = snap.get(key)
