@@ -1,8 +1,19 @@
-"""Shared test set-up: no test signs with the developer's own key by accident."""
+"""Shared test set-up: no test signs with the developer's own key by accident, and
+Ctrl-C reaches the commands the tests interrupt."""
 
 from __future__ import annotations
 
+import signal
+
 import pytest
+
+# A suite started in the background of a non-interactive shell (`make test &`, nohup, some
+# CI runners) inherits SIGINT ignored, and an ignored signal stays ignored across exec: the
+# commands the tests interrupt with SIGINT or a typed ^C would never see it. A handled
+# signal is reset to the default on exec, so handling it here gives every child the
+# terminal's behaviour.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(autouse=True)
