@@ -27,8 +27,14 @@ def test_demo_twice_replaces_the_first_only_once_the_second_is_complete(
         tmp_path: Path, capsys: pytest.CaptureFixture[str],
         monkeypatch: pytest.MonkeyPatch) -> None:
     out = tmp_path / "demo-out"
-    code, _, err = run_cli(["demo", "--out", str(out), *SMALL], capsys, monkeypatch)
+    code, stdout, err = run_cli(["demo", "--out", str(out), *SMALL], capsys, monkeypatch)
     assert code == 0, err
+    # the closing line is a command to copy: whole on one line (not wrapped at 80 columns
+    # as rich does off a tty), naming this environment's viewer and the recording
+    last = stdout.strip().splitlines()[-1]
+    viewer, rrd = last.split(" or run: ")[1].split(" ")
+    assert (Path.cwd() / viewer).is_file()  # an absolute path stays one
+    assert Path(rrd) == out / "report" / "report.rrd" and Path(rrd).is_file()
     metrics = out / "report" / "metrics.json"
     first = metrics.stat()
     sources = [t["source"] for t in json.loads(metrics.read_text())["trials"]]

@@ -154,7 +154,28 @@ def demo(
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
-    Console().print(f"open {out / html} or run: .venv/bin/rerun {out / rrd}")
+    # soft_wrap: a command to copy is never broken over lines (rich wraps at 80 off a tty)
+    Console().print(f"open {out / html} or run: {_viewer_command()} {out / rrd}",
+                    soft_wrap=True)
+
+
+def _viewer_command() -> str:
+    """The Rerun viewer of this environment as the user would type it (relative below the
+    current folder, as `.venv/bin/rerun` after `make demo`; `rerun` if none is found)."""
+    import sys
+
+    from ada_ground.cli._viewer import ViewerNotFoundError, viewer_executable
+
+    exe = Path(sys.executable).with_name("rerun")  # the launcher, shorter than rerun_cli's
+    if not os.access(exe, os.X_OK):
+        try:
+            exe = Path(viewer_executable())
+        except ViewerNotFoundError:
+            return "rerun"
+    try:
+        return str(exe.relative_to(Path.cwd()))
+    except ValueError:
+        return str(exe)
 
 
 def _journey(shown: Path, speed: float, trials: int, seed: int) -> tuple[Path, Path]:
@@ -175,7 +196,7 @@ def _journey(shown: Path, speed: float, trials: int, seed: int) -> tuple[Path, P
         url = (f"sim://?speed={speed:g}&seed={seed}&baud=115200&firmware={firmware}"
                f"&flash=sim-flash-{firmware}.{'json' if firmware == 'python' else 'bin'}")
         console.rule(f"[bold]{step}. {title}: plan upload, dive, log download at 115200 baud")
-        console.print(f"port {url}")
+        console.print(f"port {url}", soft_wrap=True)
         inputs.append(_link_dive(url, Path(f"dive-{firmware}"), shown, hold, console))
     console.rule("[bold]3. the paper's experiments in batch, FL and AFFL")
     for name in BATCH_PLANS:
@@ -193,7 +214,7 @@ def _journey(shown: Path, speed: float, trials: int, seed: int) -> tuple[Path, P
     console.rule("[bold]5. an ADA running the published sketch: its dump captured at the "
                  "port, and an EEPROM image")
     capture_url = f"sim://?build=published&speed={speed:g}&seed={seed}&noise=2e-5"
-    console.print(f"port {capture_url}")
+    console.print(f"port {capture_url}", soft_wrap=True)
     capture_logs(capture_url, Path("published-capture"), baud=0, timeout_s=300.0, blocks=2)
     legacy = [Path("published-capture"), *_legacy_capture(Path("."), seed)]
     for path in legacy[1:]:
