@@ -34,11 +34,12 @@ def compact_table(report: Report) -> Table:
 
 
 def rich_table(t: Table) -> RichTable:
-    """A :class:`analysis.tables.Table` as a compact rich table; name columns keep their
-    full width (numbers wrap first when the terminal is narrow)."""
-    rt = RichTable(title=t.title, title_justify="left", box=box.SIMPLE_HEAD, padding=(0, 1),
-                   collapse_padding=True,
-                   pad_edge=False, caption=t.note or None, caption_justify="left")
+    """A :class:`analysis.tables.Table`'s body as a compact rich table; name columns keep
+    their full width (numbers wrap first when the terminal is narrow). Title and note are
+    printed as lines of their own (:func:`print_table`): as rich's title and caption they
+    wrap at the table's width, and a narrow table broke them over three lines."""
+    rt = RichTable(box=box.SIMPLE_HEAD, padding=(0, 1), collapse_padding=True,
+                   pad_edge=False)
     for i, h in enumerate(t.header):
         if h in NAME_HEADERS:
             width = max([len(h)] + [len(r[i]) for r in t.rows])
@@ -50,12 +51,20 @@ def rich_table(t: Table) -> RichTable:
     return rt
 
 
+def print_table(t: Table, c: Console) -> None:
+    """Title, table, note: the title and note as wide as the terminal, not the table."""
+    c.print(t.title, style="italic", highlight=False)
+    c.print(rich_table(t))
+    if t.note:
+        c.print(t.note, style="dim", highlight=False)
+
+
 def print_summary(report: Report, outputs: list[Path], console: Console | None = None) -> None:
     """Summary and modelling-error tables, the energy ratio, then where the outputs are."""
     c = console or Console()
     for t in (compact_table(report), compensation_table(report),
               *(fleet_table(f) for f in report.fleets)):
-        c.print(rich_table(t))
+        print_table(t, c)
     for exp in plotdata.experiments(report):
         ratio = plotdata.energy_ratio(report, exp)
         if ratio == ratio:  # not NaN

@@ -95,6 +95,17 @@ def test_terminal_summary_fits_80_columns_without_cutting_names(report):
     assert "hold: energy Ē AFFL/FL = " in text and "(paper 0.98)" in text
 
 
+def test_terminal_titles_and_notes_are_as_wide_as_the_terminal_not_the_table():
+    """One short experiment of FL dives only (the demo's published capture): the tables
+    are narrow, and their titles and notes once wrapped at the table's width."""
+    console = Console(width=80, record=True, color_system=None)
+    print_summary(analyse([dive("FL", seed=i, name=f"fl-{i}") for i in range(2)]), [],
+                  console)
+    lines = [ln.strip() for ln in console.export_text().splitlines()]
+    assert "Modelling error read off the phase portraits (eqs. 8, 19, 20)" in lines
+    assert "paper: |d| ≤ 0.05, |ε| ≤ 0.01, about 80 % compensated" in lines
+
+
 def test_inputs_of_one_folder_are_one_line_with_their_count_and_range():
     many = [dataclasses.replace(dive("FL", seed=i, name=f"t{i}"), source=f"/data/c/trial-{i:03d}")
             for i in range(5)]
