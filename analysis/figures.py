@@ -68,7 +68,7 @@ def depth_figure(report: Report, experiment: str) -> bytes:
         ax.plot(*pd_.thin(rs[0].error.t_s, rs[0].error.z_d_m), color="0.35", lw=1.8,
                 label="setpoint $z_d$", zorder=1)
         _curves(ax, ctrl, rs, ctrls, lambda r: (r.error.t_s, r.error.z_m))
-        ax.set_title(f"{experiment} — {ctrl}, {len(rs)} trial(s)")
+        ax.set_title(f"{experiment} — {ctrl}, {pd_.n_trials(len(rs))}")
         ax.set_xlabel("dive time t [s]")
         ax.legend(loc="lower right", fontsize=7, ncol=2)
         zx.axhline(0, color="0.35", lw=1.4)
@@ -130,7 +130,7 @@ def phase_figure(report: Report, experiment: str) -> bytes:
             a.axvline(0, color="0.6", lw=0.6)
             a.grid(alpha=0.3)
         n = f"{len(shown)} of {len(rs)}" if len(shown) < len(rs) else f"{len(rs)}"
-        ax.set_title(f"{experiment} — {ctrl}, {n} trial(s)")
+        ax.set_title(f"{experiment} — {ctrl}, {pd_.n_trials(n)}")
         ax.set_xlabel("tracking error z̃ [m]")
         ax.set_ylabel("error rate ż̃ [m/s]")
         ax.legend(fontsize=7, loc="best")
@@ -167,8 +167,8 @@ def spectrum_figure(report: Report, experiment: str) -> bytes | None:
         amps = np.concatenate([pd_.spectrum_curve(r).amplitude for r in rs])
         ax.set_ylim(*pd_.log_range(amps))
         ax.set_xlim(0, f_max_hz)
-        ax.set_title(f"|d̂| — {experiment}, {ctrl}, {len(rs)} trial(s); d̂ {pd_.dhat_source(rs[0])}"
-                     f", Hann, Δf = {s.df_hz:.4g} Hz", fontsize=9)
+        ax.set_title(f"|d̂| — {experiment}, {ctrl}, {pd_.n_trials(len(rs))}; "
+                     f"d̂ {pd_.dhat_source(rs[0])}, Hann, Δf = {s.df_hz:.4g} Hz", fontsize=9)
         ax.set_ylabel("amplitude [N/s]")
         ax.grid(alpha=0.3, which="both")
         ax.legend(loc="upper right", fontsize=7, ncol=2)

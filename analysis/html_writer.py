@@ -100,7 +100,7 @@ def render(report: Report) -> str:
 <html lang="en"><head><meta charset="utf-8"><title>ADA dive analysis</title>
 <style>{STYLE}</style></head><body>
 <h1>ADA dive analysis</h1>
-<p>{len(report.results)} trial(s). Errors z̃ = z − z<sub>d</sub>; ż̃ and z̈̃ by one
+<p>{pd_.n_trials(len(report.results))}. Errors z̃ = z − z<sub>d</sub>; ż̃ and z̈̃ by one
 Savitzky–Golay differentiator for every controller (window {d.window_s:g} s, order
 {d.polyorder}); σ of eq. (7). Spectra: one-sided amplitude, mean removed, Hann window,
 2/Σw, trimmed to whole profile periods, peaks ≥ 3Δf. Depth and z̃ point down, as in the

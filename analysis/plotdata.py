@@ -173,12 +173,18 @@ def dhat_source(r: TrialResult) -> str:
     return f"{how}, {r.dhat.fs_hz:g} Hz"
 
 
+def n_trials(n: int) -> str:
+    """'1 trial', '3 trials': the count as a title says it."""
+    return f"{n} trial" if n == 1 else f"{n} trials"
+
+
 def zero_dhat_text(ctrl: str, rs: Sequence[TrialResult], name: str = "d̂") -> str:
     """Why a controller has no spectrum, in one sentence."""
     why = ("plain feedback linearisation: eq. (6) without the adaptive term"
            if ctrl == "FL" else "the adaptive term is off in these trials (φ = 0 or no d̂ "
            "in the log)")
-    return f"**{ctrl}: {name} ≡ 0 in all {len(rs)} trial(s)** — {why}, so there is no spectrum."
+    where = "in its one trial" if len(rs) == 1 else f"in all {n_trials(len(rs))}"
+    return f"**{ctrl}: {name} ≡ 0 {where}** — {why}, so there is no spectrum."
 
 
 @dataclass(frozen=True, eq=False)

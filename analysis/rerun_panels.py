@@ -130,7 +130,7 @@ def tracking_tab(experiment: str, groups: dict[str, list[TrialResult]]) -> Tab:
         rs = groups[ctrl]
         legend: list[tuple[str, tuple[int, int, int, int]]] = [("setpoint z_d", SETPOINT)]
         ax = Axes((0.0, t_end), z_lim, "dive time t [s]", "depth z [m], down",
-                  f"{ctrl} — depth and setpoint, {len(rs)} trial(s)", slot_px(0.6, col),
+                  f"{ctrl} — depth and setpoint, {pd_.n_trials(len(rs))}", slot_px(0.6, col),
                   y_down=True, left_chars=5)
         zd = rs[0].error
         data = [("setpoint", ax.line(*pd_.thin(zd.t_s, zd.z_d_m), SETPOINT, 2.2, "z_d", 6.0))]
@@ -186,7 +186,7 @@ def orbit_tab(experiment: str, groups: dict[str, list[TrialResult]]) -> Tab | No
         rs = [r for r, _ in items]
         ax = Axes((x_mid - x_half, x_mid + x_half), z_lim, "horizontal x − drift [m]",
                   "true depth [m], down", f"{ctrl} — orbit, last {pd_.ORBIT_S:g} s "
-                  f"({len(rs)} trial(s))", px, y_down=True, left_chars=5)
+                  f"({pd_.n_trials(len(rs))})", px, y_down=True, left_chars=5)
         legend: list[tuple[str, tuple[int, int, int, int]]] = []
         data = series_entities(ax, ctrl, rs[:pd_.SMALL_MULTIPLES_MAX], list(orbits),
                                lambda r: pd_.orbit(r), legend)

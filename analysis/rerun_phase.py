@@ -62,9 +62,10 @@ def phase_tab(experiment: str, groups: dict[str, list[TrialResult]]) -> Tab:
     top, bottom = [], []
     for ctrl in ctrls:
         rs = groups[ctrl]
-        n_txt = f"{len(shown[ctrl])} of {len(rs)}" if len(rs) > len(shown[ctrl]) else len(rs)
+        n_txt = (f"{len(shown[ctrl])} of {pd_.n_trials(len(rs))}" if len(rs) > len(shown[ctrl])
+                 else pd_.n_trials(len(rs)))
         ax = Axes(symmetric(e_ext), symmetric(v_ext), "tracking error z̃ [m]",
-                  "error rate dz̃/dt [m/s], up", f"{ctrl} — phase portrait, {n_txt} trial(s)",
+                  "error rate dz̃/dt [m/s], up", f"{ctrl} — phase portrait, {n_txt}",
                   slot_px(0.55, col), legend_rows=2, left_chars=6)
         legend: Legend = [("⊙ desired state", ORIGIN_RING)]
         data = [("axis0/h", ax.hline(0.0, (110, 110, 110, 255))),

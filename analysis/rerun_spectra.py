@@ -66,7 +66,7 @@ def _spectrum(experiment: str, ctrl: str, rs: list[TrialResult], ctrls: list[str
     first = rs[0]
     s = first.spectrum
     assert s is not None
-    title = (f"{ctrl} — one-sided amplitude spectrum of d_hat, {len(rs)} trial(s); "
+    title = (f"{ctrl} — one-sided amplitude spectrum of d_hat, {pd_.n_trials(len(rs))}; "
              f"d_hat {pd_.dhat_source(first)}, Hann, Δf = {s.df_hz:.4g} Hz")
     ax = Axes((0.0, f_max), y_lim, "frequency f [Hz]", "|d_hat| [N/s], log", title,
               slot_px(share, 1.0), y_log=True, left_chars=5)

@@ -140,7 +140,7 @@ def trials_table(report: Report, limit: int | None = None) -> Table:
     return Table("Trials", ("experiment", "controller", "trial", "duration [s]",
                             "RMS z̃ [mm]", "steady z̃ [mm]", "settling [s]", "IAE [m·s]",
                             "E [rad²/s]", "d̂ peaks [Hz]"), tuple(rows),
-                 f"{left} more trial(s) in metrics.json" if left else "")
+                 f"{plotdata.n_trials(left)} more in metrics.json" if left else "")
 
 
 def energy_table(report: Report) -> Table:

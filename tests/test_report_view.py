@@ -131,3 +131,12 @@ def test_labelled_peaks_are_the_strongest_that_do_not_overlap():
     got = [p.freq_hz for p in plotdata.labelled_peaks(peaks, 2.0)]
     assert got == [0.096, 0.342, 0.198, 1.5]  # 0.383 would overlap; 2.5 Hz is off the axis
     assert [p.freq_hz for p in plotdata.labelled_peaks(peaks, 2.0, n=2)] == [0.096, 0.342]
+
+
+def test_counts_of_trials_read_as_words_in_titles_and_banners():
+    assert (plotdata.n_trials(1), plotdata.n_trials(3)) == ("1 trial", "3 trials")
+    one = analyse([dive("FL", seed=1, name="fl-1")])
+    page = render(one)
+    assert "FL: d̂ ≡ 0 in its one trial" in page and "trial(s)" not in page
+    three = analyse([dive("FL", seed=i, name=f"fl-{i}") for i in range(3)])
+    assert "FL: d̂ ≡ 0 in all 3 trials" in render(three)
