@@ -2,13 +2,12 @@
 another process, then `ada-ground fleet` status -> params set -> dive upload -> start ->
 download-logs (one agent's link killed mid-download, then resumed) -> `analyse report`.
 
-Parametrised over the kinds of agent in the fleet; the SITL kind (the firmware built for
-the host, ``ada_ground.sitl``) waits for that package to reach this branch.
+Parametrised over the kinds of agent in the fleet: 8 simulated agents, and 6 simulated
+with 2 running ADA's firmware built for the host (SITL, ``sim serve --firmware sitl``).
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import queue
@@ -30,7 +29,6 @@ from firmware_protocol import fleetfolder
 from firmware_protocol.dive import DiveState
 from tests._ground import cli
 
-HAVE_SITL = importlib.util.find_spec("ada_ground.sitl") is not None
 KINDS = {  # kind -> sim serve calls: (extra options, number of agents)
     "sim": [((), 8)],
     "sim+sitl": [((), 6), (("--firmware", "sitl", "--seed", "100"), 2)],
@@ -74,9 +72,6 @@ def _serve(extra: tuple[str, ...], n: int, env: dict[str, str]) -> tuple[subproc
 
 @pytest.fixture(params=list(KINDS))
 def fleet_served(request, tmp_path):
-    if request.param != "sim" and not HAVE_SITL:
-        pytest.skip("the SITL firmware (ada_ground.sitl, issue 10) is not on this branch "
-                    "yet; this case serves 6 simulated and 2 SITL agents once it is")
     env = {**os.environ, "XDG_STATE_HOME": str(tmp_path / "state")}
     procs, agents = [], []
     try:
