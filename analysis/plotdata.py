@@ -53,6 +53,12 @@ def groups(report: Report, experiment: str) -> dict[str, list[TrialResult]]:
     return {c: [r for r in rs if r.trial.controller == c] for c in controllers(rs)}
 
 
+def group_keys(report: Report) -> list[str]:
+    """The report's 'experiment/controller' groups in the figures' order (experiments in
+    the paper's order, then AFFL, FL, labels): every table lists its rows in it."""
+    return [f"{exp}/{ctrl}" for exp in experiments(report) for ctrl in groups(report, exp)]
+
+
 def _cmap(controller: str, all_controllers: Sequence[str] = ()) -> str:
     if controller in CMAPS:
         return CMAPS[controller]

@@ -89,7 +89,8 @@ def _split(group: str) -> tuple[str, str]:
 def summary_table(report: Report) -> Table:
     """Per experiment and controller: mean ± std of the tracking metrics (n trials)."""
     rows = []
-    for g, st in report.by_experiment_controller.items():
+    for g in plotdata.group_keys(report):
+        st = report.by_experiment_controller[g]
         exp, ctrl = _split(g)
         rows.append((exp, ctrl, str(st["rms_error_m"].n), pm(st["rms_error_m"], 1000),
                      pm(st["steady_state_error_m"], 1000), pm(st["steady_state_rms_m"], 1000),
@@ -111,7 +112,7 @@ def distribution_table(report: Report) -> Table | None:
     if not any(plotdata.as_band(len(rs)) for rs in by.values()):
         return None
     rows = []
-    for g in report.by_experiment_controller:
+    for g in plotdata.group_keys(report):
         rs = by[g]
         exp, ctrl = _split(g)
         rows.append((exp, ctrl, str(len(rs)),
@@ -147,7 +148,8 @@ def energy_table(report: Report) -> Table:
     """Ē per experiment and controller (eq. 22) beside the paper's values, with the
     AFFL/FL ratio — the figure comparable with the paper (units of γ aside)."""
     rows = []
-    for g, st in report.by_experiment_controller.items():
+    for g in plotdata.group_keys(report):
+        st = report.by_experiment_controller[g]
         exp, ctrl = _split(g)
         paper = PAPER_ENERGY.get((paper_experiment(exp), ctrl))
         rows.append((exp, ctrl, str(st["energy"].n), pm(st["energy"]),
@@ -163,7 +165,8 @@ def energy_table(report: Report) -> Table:
 def compensation_table(report: Report) -> Table:
     """Per experiment: ε̂ (AFFL), m⁻¹|d| (FL) from the portraits and the share compensated."""
     rows = []
-    for exp, share in report.compensated.items():
+    for exp in plotdata.experiments(report):
+        share = report.compensated[exp]
         eps = mean_std(r.bounds.bound_m_s3 for r in report.results
                        if r.trial.experiment == exp and r.trial.controller == "AFFL")
         d = mean_std(r.bounds.bound_m_s3 for r in report.results

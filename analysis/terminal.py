@@ -19,7 +19,8 @@ NAME_HEADERS = {"experiment", "controller", "trial", "exp.", "ctrl"}  # never wr
 def compact_table(report: Report) -> Table:
     """The summary narrowed to what fits a terminal (energy and peak as means)."""
     rows = []
-    for g, st in report.by_experiment_controller.items():
+    for g in plotdata.group_keys(report):
+        st = report.by_experiment_controller[g]
         exp, ctrl = g.split("/", 1)
         top = mean_std(r.spectrum.peak_freqs_hz[0] for r in report.results
                        if f"{r.trial.experiment}/{r.trial.controller}" == g and r.spectrum
