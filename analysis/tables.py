@@ -276,7 +276,8 @@ def welch_table(report: Report) -> Table | None:
     """Per experiment and controller: the significant peaks of the averaged Welch spectra
     of d̂, z̃ and γ, with the degrees of freedom and where d̂ came from."""
     rows = []
-    for g, sig in report.welch_groups.items():
+    for g in (k for k in plotdata.group_keys(report) if k in report.welch_groups):
+        sig = report.welch_groups[g]
         exp, ctrl = g.split("/", 1)
         srcs = sorted({f"{r.dhat.source} {r.dhat.fs_hz:g} Hz" + (" (aliased)" if
                        r.dhat.aliased else "") for r in report.results

@@ -146,7 +146,7 @@ def test_every_table_lists_its_groups_in_the_figures_order():
     """The paper's experiments first (hold, sine, waves), then the rest by name; AFFL
     before FL. Sorted by name, 'hold-2017/…' came before 'hold/…' in the tables while the
     energy figure and the ratios below the table put hold first."""
-    from analysis.tables import compensation_table
+    from analysis.tables import compensation_table, welch_table
     from analysis.terminal import compact_table
 
     trials = [dataclasses.replace(dive(c, seed=i, name=f"{e}-{c}"), experiment=e)
@@ -155,7 +155,7 @@ def test_every_table_lists_its_groups_in_the_figures_order():
     rep = analyse(trials)
     want = [(e, c) for e in ("hold", "sine", "waves", "hold-2017") for c in ("AFFL", "FL")]
     assert [tuple(g.split("/")) for g in plotdata.group_keys(rep)] == want
-    for table in (summary_table(rep), energy_table(rep), compact_table(rep)):
+    for table in (summary_table(rep), energy_table(rep), compact_table(rep), welch_table(rep)):
         assert [row[:2] for row in table.rows] == want, table.title
     assert [row[0] for row in compensation_table(rep).rows] == ["hold", "sine", "waves",
                                                                  "hold-2017"]
