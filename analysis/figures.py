@@ -129,8 +129,7 @@ def phase_figure(report: Report, experiment: str) -> bytes:
             a.axhline(0, color="0.6", lw=0.6)
             a.axvline(0, color="0.6", lw=0.6)
             a.grid(alpha=0.3)
-        n = f"{len(shown)} of {len(rs)}" if len(shown) < len(rs) else f"{len(rs)}"
-        ax.set_title(f"{experiment} — {ctrl}, {pd_.n_trials(n)}")
+        ax.set_title(f"{experiment} — {ctrl}, {pd_.n_trials(len(rs), len(shown))}")
         ax.set_xlabel("tracking error z̃ [m]")
         ax.set_ylabel("error rate ż̃ [m/s]")
         ax.legend(fontsize=7, loc="best")

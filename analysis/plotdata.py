@@ -179,9 +179,17 @@ def dhat_source(r: TrialResult) -> str:
     return f"{how}, {r.dhat.fs_hz:g} Hz"
 
 
-def n_trials(n: int) -> str:
-    """'1 trial', '3 trials': the count as a title says it."""
-    return f"{n} trial" if n == 1 else f"{n} trials"
+def trials_word(n: int) -> str:
+    """'trial' for one, 'trials' otherwise."""
+    return "trial" if n == 1 else "trials"
+
+
+def n_trials(n: int, shown: int | None = None) -> str:
+    """'1 trial', '3 trials', or '12 of 100 trials' when only ``shown`` of them are drawn:
+    the count as a title says it."""
+    if shown is not None and shown < n:
+        return f"{shown} of {n} {trials_word(n)}"
+    return f"{n} {trials_word(n)}"
 
 
 def zero_dhat_text(ctrl: str, rs: Sequence[TrialResult], name: str = "d̂") -> str:

@@ -62,8 +62,7 @@ def phase_tab(experiment: str, groups: dict[str, list[TrialResult]]) -> Tab:
     top, bottom = [], []
     for ctrl in ctrls:
         rs = groups[ctrl]
-        n_txt = (f"{len(shown[ctrl])} of {pd_.n_trials(len(rs))}" if len(rs) > len(shown[ctrl])
-                 else pd_.n_trials(len(rs)))
+        n_txt = pd_.n_trials(len(rs), len(shown[ctrl]))
         ax = Axes(symmetric(e_ext), symmetric(v_ext), "tracking error z̃ [m]",
                   "error rate dz̃/dt [m/s], up", f"{ctrl} — phase portrait, {n_txt}",
                   slot_px(0.55, col), legend_rows=2, left_chars=6)

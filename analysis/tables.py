@@ -141,7 +141,7 @@ def trials_table(report: Report, limit: int | None = None) -> Table:
     return Table("Trials", ("experiment", "controller", "trial", "duration [s]",
                             "RMS z̃ [mm]", "steady z̃ [mm]", "settling [s]", "IAE [m·s]",
                             "E [rad²/s]", "d̂ peaks [Hz]"), tuple(rows),
-                 f"{plotdata.n_trials(left)} more in metrics.json" if left else "")
+                 f"{left} more {plotdata.trials_word(left)} in metrics.json" if left else "")
 
 
 def energy_table(report: Report) -> Table:

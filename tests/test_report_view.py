@@ -135,6 +135,8 @@ def test_labelled_peaks_are_the_strongest_that_do_not_overlap():
 
 def test_counts_of_trials_read_as_words_in_titles_and_banners():
     assert (plotdata.n_trials(1), plotdata.n_trials(3)) == ("1 trial", "3 trials")
+    assert (plotdata.n_trials(100, 12), plotdata.n_trials(3, 3)) == ("12 of 100 trials",
+                                                                    "3 trials")
     one = analyse([dive("FL", seed=1, name="fl-1")])
     page = render(one)
     assert "FL: d̂ ≡ 0 in its one trial" in page and "trial(s)" not in page

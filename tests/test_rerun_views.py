@@ -175,7 +175,7 @@ def test_markdown_tables_are_valid(built):
     assert "[mm]" in metrics and "[m/s³]" in metrics and "[rad²/s]" in rrd.text(
         "/fig/energy/table")
     if kind == "campaign":
-        assert "Distribution over trials" in metrics and "more in metrics.json" \
+        assert "Distribution over trials" in metrics and "more trials in metrics.json" \
             in metrics
 
 

@@ -59,6 +59,24 @@ def viewer_executable(python: str | None = None, path_env: str | None = None) ->
     return str(found[0])
 
 
+def viewer_to_type() -> str:
+    """The viewer as a user would type it: the one :func:`viewer_executable` runs, but the
+    ``rerun`` launcher beside the interpreter (``.venv/bin/rerun``) in place of the
+    ``rerun_cli`` binary it starts; relative when below the current folder; ``rerun`` if
+    none is installed."""
+    try:
+        exe = Path(viewer_executable())
+    except ViewerNotFoundError:
+        return "rerun"
+    launcher = Path(sys.executable).with_name("rerun")
+    if not os.environ.get(ENV) and _executable(launcher):
+        exe = launcher
+    try:
+        return str(exe.relative_to(Path.cwd()))
+    except ValueError:
+        return str(exe)
+
+
 VIEWER_PORT = 9876
 VIEWER_START_S = 15.0
 

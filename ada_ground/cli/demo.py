@@ -138,6 +138,7 @@ def demo(
     from rich.console import Console
 
     from ada_ground.atomic import replace_dir
+    from ada_ground.cli._viewer import viewer_to_type
 
     _check_target(out, overwrite)
     staging = out.resolve().with_name(f"{out.resolve().name}.partial-{os.getpid()}")
@@ -155,27 +156,8 @@ def demo(
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
     # soft_wrap: a command to copy is never broken over lines (rich wraps at 80 off a tty)
-    Console().print(f"open {out / html} or run: {_viewer_command()} {out / rrd}",
+    Console().print(f"open {out / html} or run: {viewer_to_type()} {out / rrd}",
                     soft_wrap=True)
-
-
-def _viewer_command() -> str:
-    """The Rerun viewer of this environment as the user would type it (relative below the
-    current folder, as `.venv/bin/rerun` after `make demo`; `rerun` if none is found)."""
-    import sys
-
-    from ada_ground.cli._viewer import ViewerNotFoundError, viewer_executable
-
-    exe = Path(sys.executable).with_name("rerun")  # the launcher, shorter than rerun_cli's
-    if not os.access(exe, os.X_OK):
-        try:
-            exe = Path(viewer_executable())
-        except ViewerNotFoundError:
-            return "rerun"
-    try:
-        return str(exe.relative_to(Path.cwd()))
-    except ValueError:
-        return str(exe)
 
 
 def _journey(shown: Path, speed: float, trials: int, seed: int) -> tuple[Path, Path]:
